@@ -1,0 +1,50 @@
+"""Input guards shared by the public functions: shapes and finiteness, named in the error."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def as_points(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``value`` as a float array whose last axis has length 2, all finite."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim < 1 or arr.shape[-1] != 2:
+        raise ValueError(f"{name}: expected shape (..., 2), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    return arr
+
+
+def as_history(value: ArrayLike, name: str = "history") -> NDArray[np.float64]:
+    """A position history ``(..., T, 2)`` with ``T >= 1``, all finite."""
+    arr = as_points(value, name)
+    if arr.ndim < 2 or arr.shape[-2] < 1:
+        raise ValueError(f"{name}: expected shape (..., T, 2) with T >= 1, got {arr.shape}")
+    return arr
+
+
+def as_cov(value: ArrayLike, name: str = "cov") -> NDArray[np.float64]:
+    """A covariance ``(..., 2, 2)``: finite, symmetric, positive semi-definite."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim < 2 or arr.shape[-2:] != (2, 2):
+        raise ValueError(f"{name}: expected shape (..., 2, 2), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: contains NaN or infinite values")
+    a, b, b2, c = arr[..., 0, 0], arr[..., 0, 1], arr[..., 1, 0], arr[..., 1, 1]
+    scale = np.maximum(np.abs(a) + np.abs(c), 1e-300)
+    if np.any(np.abs(b - b2) > 1e-9 * scale):
+        raise ValueError(f"{name}: must be symmetric")
+    tol = 1e-12 * scale
+    if np.any(a < -tol) or np.any(c < -tol) or np.any(a * c - b * b < -1e-9 * scale**2):
+        raise ValueError(f"{name}: must be positive semi-definite")
+    return arr
+
+
+def positive(value: float, name: str, *, allow_zero: bool = False) -> float:
+    """A finite float that is > 0 (or >= 0)."""
+    v = float(value)
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name}: must be finite and {bound}, got {value!r}")
+    return v

@@ -1,0 +1,178 @@
+"""Khatib's potential field — eq (15)–(21) of the paper, Table I defaults.
+
+Shapes: the robot ``x`` and ``goal`` are ``(..., 2)``; the regions of the obstacles are
+batched ``(..., N)`` (mean ``(..., N, 2)``), with an optional boolean ``mask (..., N)`` that
+marks the obstacles present. Every function is finite for every finite input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from probavoid._checks import as_points, positive
+from probavoid.region import PredictionRegion
+
+__all__ = ["PotentialField", "attraction", "repulsion"]
+
+FloatArray = NDArray[np.float64]
+Repulsion = Literal["paper", "gradient"]
+
+
+def attraction(x: ArrayLike, goal: ArrayLike, c1: float) -> FloatArray:
+    """Eq (17): ``F_attract = -grad U_attract = -C1 (X - X_goal)`` (eq 15)."""
+    return -c1 * (as_points(x, "x") - as_points(goal, "goal"))
+
+
+def _perp(v: FloatArray) -> FloatArray:
+    """``v`` rotated by +90 degrees."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def _unit(v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    n = np.linalg.norm(v, axis=-1)
+    safe = np.where(n > 0, n, 1.0)
+    return v / safe[..., None], n
+
+
+def repulsion(
+    x: ArrayLike,
+    xd: ArrayLike,
+    c2: float,
+    p0: float,
+    *,
+    mode: Repulsion = "paper",
+    d_min: float = 1e-3,
+    centre: ArrayLike | None = None,
+    fallback: ArrayLike | None = None,
+) -> FloatArray:
+    """Eq (18): the repulsion of one region with nearest point ``X_d``.
+
+    As printed (``mode="paper"``)::
+
+        F_rep = C2 (1/d - 1/p0) (X - X_d) / d^2        for d = |X - X_d| <= p0, else 0,
+
+    while the exact negative gradient of eq (16) (``mode="gradient"``) has ``d^3``.
+
+    Degenerate cases (SPEC §1): ``d`` is clamped at ``d_min``. When the robot is inside the
+    region (``X_d = X``) the push points from the region's ``centre`` (mu) to the robot;
+    when it sits exactly on ``mu`` it points along ``fallback`` (the caller passes the
+    normal of the obstacle's velocity), and along +x if that is zero too.
+
+    Shapes: ``x``, ``xd``, ``centre``, ``fallback`` broadcast, ``(..., 2)``.
+    """
+    xq = as_points(x, "x")
+    xd_ = as_points(xd, "xd")
+    diff = xq - xd_
+    direction, d = _unit(diff)
+    if centre is not None:
+        from_centre, dc = _unit(xq - as_points(centre, "centre"))
+        direction = np.where((d > 0)[..., None], direction, from_centre)
+        d_known = (d > 0) | (dc > 0)
+    else:
+        d_known = d > 0
+    if fallback is None:
+        fb = np.zeros_like(direction)
+    else:
+        fb, _ = _unit(np.broadcast_to(as_points(fallback, "fallback"), direction.shape))
+    fb = np.where((np.linalg.norm(fb, axis=-1) > 0)[..., None], fb, np.array([1.0, 0.0]))
+    direction = np.where(d_known[..., None], direction, fb)
+    de = np.maximum(d, d_min)
+    power = 1.0 if mode == "paper" else 2.0
+    mag = np.where(d <= p0, c2 * (1.0 / de - 1.0 / p0) / de**power, 0.0)
+    return np.asarray(mag[..., None] * direction, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class PotentialField:
+    """The potential field of eq (15)–(21) with the paper's Table I defaults.
+
+    Attributes
+    ----------
+    c1 : attraction gain ``C1`` of eq (15), 1/step (Table I: 0.010).
+    c2 : repulsion gain ``C2`` of eq (16) (Table I: 3.5e-3).
+    p0 : influence distance ``p0`` of eq (16), metres (Table I: 1.0).
+    v : velocity parameter of eq (21); metres per observation interval ``dt``, i.e. m/s
+        (Table I: 0.50 — 0.5 m per step with the paper suite's ``dt = 1 s``).
+    repulsion : ``"paper"`` (eq 18 as printed, ``d^2``) or ``"gradient"`` (exact, ``d^3``).
+    d_min : metres; the distance in eq (18) is clamped at this value (robot inside a region).
+    """
+
+    c1: float = 0.010
+    c2: float = 3.5e-3
+    p0: float = 1.0
+    v: float = 0.50
+    repulsion: Repulsion = "paper"
+    d_min: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("c1", "c2", "p0", "v", "d_min"):
+            positive(getattr(self, name), name, allow_zero=name in ("c1", "c2"))
+        if self.repulsion not in ("paper", "gradient"):
+            raise ValueError(f"repulsion: must be 'paper' or 'gradient', got {self.repulsion!r}")
+
+    def repulsions(
+        self,
+        x: ArrayLike,
+        goal: ArrayLike,
+        regions: PredictionRegion,
+        mask: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Eq (18) for every obstacle: ``(..., N, 2)`` (zero where ``mask`` is False)."""
+        xq = as_points(x, "x")[..., None, :]
+        xd = regions.nearest_point(xq)
+        if regions.velocity is not None:
+            fallback = _perp(regions.velocity)
+        else:
+            fallback = np.zeros_like(regions.mean)
+        # Obstacle standing still on the robot: push across the goal direction instead.
+        to_goal = as_points(goal, "goal")[..., None, :] - xq
+        fallback = np.where(
+            (np.linalg.norm(fallback, axis=-1) > 0)[..., None], fallback, _perp(to_goal)
+        )
+        f = repulsion(
+            xq, xd, self.c2, self.p0, mode=self.repulsion, d_min=self.d_min,
+            centre=regions.mean, fallback=fallback,
+        )
+        if mask is not None:
+            f = np.where(np.asarray(mask, dtype=bool)[..., None], f, 0.0)
+        return f
+
+    def force(
+        self,
+        x: ArrayLike,
+        goal: ArrayLike,
+        regions: PredictionRegion | None,
+        mask: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Eq (19): ``F = F_attract + sum F_rep`` over the obstacles, ``(..., 2)``."""
+        f = attraction(x, goal, self.c1)
+        if regions is not None and regions.mean.shape[-2] > 0:
+            f = f + self.repulsions(x, goal, regions, mask).sum(axis=-2)
+        return f
+
+    def step(
+        self,
+        x: ArrayLike,
+        goal: ArrayLike,
+        regions: PredictionRegion | None,
+        dt: float = 1.0,
+        mask: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Eq (20)–(21): ``X_{i+1} = X_i + v dt F / |F|``.
+
+        Within ``v dt`` of the goal the robot steps onto it. With ``|F| = 0`` it stays
+        (this counts towards stuck detection in the simulator).
+        """
+        positive(dt, "dt")
+        xq = as_points(x, "x")
+        g = as_points(goal, "goal")
+        f = self.force(xq, g, regions, mask)
+        f0, norm = _unit(f)  # eq (20)
+        reach = self.v * dt
+        nxt = np.where((norm > 0)[..., None], xq + reach * f0, xq)  # eq (21)
+        at_goal = np.linalg.norm(g - xq, axis=-1) <= reach
+        return np.where(at_goal[..., None], np.broadcast_to(g, nxt.shape), nxt)

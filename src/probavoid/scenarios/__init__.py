@@ -1,0 +1,5 @@
+"""Scenario suites: the paper's patterns, CrowdSim's circle crossing, ETH/UCY replay."""
+
+from probavoid.scenarios.paper import PAPER_PATTERNS, PATTERNS, paper_scenario, paper_tracks
+
+__all__ = ["PAPER_PATTERNS", "PATTERNS", "paper_scenario", "paper_tracks"]

@@ -1,0 +1,102 @@
+"""The paper suite (Section IV, SPEC §2.1): one obstacle crossing the robot's path.
+
+Canonical geometry: robot from ``(0, 0)`` to ``(10, 10)``; obstacle from ``(10, 0)``
+heading 135° (towards ``(0, 10)``) at 0.5 m per step, so both reach ``(5, 5)`` together if
+nobody avoids. Each step the obstacle draws, independently, its speed and/or heading:
+
+=================  ===========  ======================  =================
+pattern            speed (m/s)  heading                 paper figure
+=================  ===========  ======================  =================
+``linear``         0.5          135°                    Fig. 5 / 9 / 13
+``random-speed``   U(0, 1)      135°                    Fig. 6 / 10
+``random-heading`` 0.5          135° + U(-60°, 60°)     Fig. 7 / 11 / 14
+``random``         U(0, 1)      135° + U(-60°, 60°)     Fig. 8 / 12
+``multi``          U(0, 1)      nominal + U(-60°, 60°)  (the paper's future work)
+=================  ===========  ======================  =================
+
+``multi`` has three obstacles from different directions: the paper's, its mirror from
+``(0, 10)`` heading -45°, and one head-on from beyond the goal, ``(12, 12)`` heading 225°,
+each drawing speed and heading as in ``random``.
+
+Random draws: ``numpy.random.default_rng(seed)``; speeds ``(steps, N)`` are drawn first,
+then headings ``(steps, N)``, and only those the pattern randomises. The same seed gives the
+same obstacle path whatever the planner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from probavoid.sim.scenario import ObstacleTracks, Scenario
+
+__all__ = ["PATTERNS", "PAPER_PATTERNS", "paper_scenario", "paper_tracks"]
+
+PAPER_PATTERNS = ("linear", "random-speed", "random-heading", "random")
+PATTERNS = PAPER_PATTERNS + ("multi",)
+
+START = (0.0, 0.0)
+GOAL = (10.0, 10.0)
+MAX_STEPS = 100
+DT = 1.0
+SPEED = 0.5
+RADIUS = 0.3
+MAX_SPEED = 1.0
+HEADING_SPREAD_DEG = 60.0
+
+
+@dataclass(frozen=True)
+class _Obstacle:
+    start: tuple[float, float]
+    heading_deg: float
+
+
+_SINGLE = (_Obstacle((10.0, 0.0), 135.0),)
+_MULTI = _SINGLE + (_Obstacle((0.0, 10.0), -45.0), _Obstacle((12.0, 12.0), 225.0))
+_RANDOM = {
+    # pattern: (random speed, random heading)
+    "linear": (False, False),
+    "random-speed": (True, False),
+    "random-heading": (False, True),
+    "random": (True, True),
+    "multi": (True, True),
+}
+
+
+def paper_tracks(pattern: str, seed: int, steps: int = MAX_STEPS) -> ObstacleTracks:
+    """The obstacle paths of ``pattern`` for ``seed``: ``steps + 1`` samples."""
+    if pattern not in _RANDOM:
+        raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
+    obstacles = _MULTI if pattern == "multi" else _SINGLE
+    n = len(obstacles)
+    rand_speed, rand_heading = _RANDOM[pattern]
+    rng = np.random.default_rng(seed)
+    speed = rng.uniform(0.0, MAX_SPEED, (steps, n)) if rand_speed else np.full((steps, n), SPEED)
+    nominal = np.array([o.heading_deg for o in obstacles])
+    offset = (
+        rng.uniform(-HEADING_SPREAD_DEG, HEADING_SPREAD_DEG, (steps, n))
+        if rand_heading
+        else np.zeros((steps, n))
+    )
+    heading = np.deg2rad(nominal + offset)
+    moves = (speed * DT)[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    start = np.array([o.start for o in obstacles])
+    positions = np.concatenate([start[None], start[None] + np.cumsum(moves, axis=0)], axis=0)
+    return ObstacleTracks(positions, np.ones(positions.shape[:2], bool), np.full(n, RADIUS))
+
+
+def paper_scenario(pattern: str, max_steps: int = MAX_STEPS) -> Scenario:
+    """The paper suite's scenario for ``pattern`` (see the module docstring)."""
+    if pattern not in _RANDOM:
+        raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
+    return Scenario(
+        name=pattern,
+        start=np.array(START),
+        goal=np.array(GOAL),
+        obstacles=lambda seed: paper_tracks(pattern, seed, max_steps),
+        robot_radius=RADIUS,
+        robot_speed=SPEED,
+        dt=DT,
+        max_steps=max_steps,
+    )
