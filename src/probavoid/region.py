@@ -192,6 +192,7 @@ def nearest_point_on_ellipse(
     # Segment along the major axis: clamp.
     x0 = np.where(is_segment, np.minimum(y0, e0), 0.0)
     x1 = np.zeros(shape[:-1])
+    inside = np.zeros(shape[:-1], dtype=bool)
 
     if np.any(general):
         g0 = np.where(general, e0, 1.0)
@@ -215,11 +216,14 @@ def nearest_point_on_ellipse(
             s = s_new
         gx0 = r0 * y0 / (s + r0)
         gx1 = y1 / (s + 1.0)
-        x0 = np.where(general, np.where(outside, gx0, y0), x0)
-        x1 = np.where(general, np.where(outside, gx1, y1), x1)
+        x0 = np.where(general, gx0, x0)
+        x1 = np.where(general, gx1, x1)
+        inside = general & ~outside
 
     out = _to_world(su * x0, sw * x1, mu, major)
-    return np.where(is_point[..., None], mu, out)
+    out = np.where(is_point[..., None], mu, out)
+    # A point inside the region is its own nearest point, exactly (no round trip).
+    return np.where(inside[..., None], xq, out)
 
 
 @dataclass(frozen=True)

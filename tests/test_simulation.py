@@ -1,0 +1,154 @@
+"""The episode loop: swept collisions, seeding, statuses and metrics."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import probavoid as pa
+from probavoid.scenarios import PATTERNS, paper_tracks
+from probavoid.sim import ObstacleTracks, Scenario, swept_min_distance
+
+
+def test_swept_check_catches_discs_that_pass_through_each_other_between_samples():
+    # Head-on: 2 m apart before and after the step, but they meet in the middle.
+    d = swept_min_distance([-1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [-1.0, 0.0])
+    assert d == pytest.approx(0.0)
+    # Crossing paths: at the sample times the distance is sqrt(2) * 1 and sqrt(2),
+    # at t = 1/2 both are at the origin.
+    d = swept_min_distance([-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0])
+    assert d == pytest.approx(0.0)
+    # Parallel, 0.5 m apart, same velocity: 0.5 m throughout.
+    d = swept_min_distance([0.0, 0.0], [1.0, 0.0], [0.0, 0.5], [1.0, 0.5])
+    assert d == pytest.approx(0.5)
+    # The minimum can be at an end point: moving apart.
+    d = swept_min_distance([0.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [2.0, 0.0])
+    assert d == pytest.approx(1.0)
+
+
+def _crossing_scenario(robot_speed: float = 1.0) -> Scenario:
+    # The obstacle jumps across the robot's path inside one step: the samples are 2 m
+    # apart, the swept distance is 0.
+    def tracks(seed: int) -> ObstacleTracks:
+        pos = np.zeros((4, 1, 2))
+        pos[:, 0] = [[1.0, -1.0], [1.0, 1.0], [1.0, 3.0], [1.0, 5.0]]
+        return ObstacleTracks(pos, np.ones((4, 1), bool), np.array([0.1]))
+
+    return Scenario("jump", np.array([0.0, 0.0]), np.array([3.0, 0.0]), tracks,
+                    robot_radius=0.1, robot_speed=robot_speed, dt=2.0, max_steps=3)
+
+
+def test_episode_detects_a_collision_between_samples():
+    r = pa.simulate(_crossing_scenario(), "straight", seed=0)
+    assert r.collided and r.status == "collision"
+    assert r.first_collision_step == 1
+    assert r.min_distance == pytest.approx(0.0)
+    assert r.min_clearance == pytest.approx(-0.2)
+
+
+def test_straight_collides_in_linear_so_the_suite_is_not_trivial():
+    r = pa.simulate(pa.paper_scenario("linear"), "straight", seed=0)
+    assert r.collided and r.status == "collision"
+    assert r.min_distance < 0.6  # both radii 0.3
+
+
+@pytest.mark.parametrize("planner", ["straight", "apf", "paper"])
+def test_same_seed_gives_the_identical_episode(planner):
+    for pattern in PATTERNS:
+        a = pa.simulate(pa.paper_scenario(pattern), planner, seed=11)
+        b = pa.simulate(pa.paper_scenario(pattern), planner, seed=11)
+        np.testing.assert_array_equal(a.robot, b.robot)
+        np.testing.assert_array_equal(a.tracks.positions, b.tracks.positions)
+        assert a.metrics() == b.metrics()
+
+
+def test_the_obstacle_path_is_the_same_for_every_planner_and_differs_across_seeds():
+    for pattern in ("random-speed", "random-heading", "random", "multi"):
+        paths = [pa.simulate(pa.paper_scenario(pattern), p, seed=3).tracks.positions
+                 for p in ("straight", "apf", "paper")]
+        for other in paths[1:]:
+            np.testing.assert_array_equal(paths[0], other)
+        assert not np.allclose(paper_tracks(pattern, 3).positions,
+                               paper_tracks(pattern, 4).positions)
+
+
+def test_canonical_geometry_the_linear_obstacle_reaches_the_crossing_with_the_robot():
+    tracks = paper_tracks("linear", 0)
+    # 0.5 m/step along 135 degrees from (10, 0): at t = 10*sqrt(2) it is at (5, 5);
+    # the robot (0.5 m/step along 45 degrees) is there at the same time.
+    t = 10 * np.sqrt(2)
+    i = int(t)
+    p = tracks.positions[i, 0] + (t - i) * (tracks.positions[i + 1, 0] - tracks.positions[i, 0])
+    np.testing.assert_allclose(p, [5.0, 5.0], atol=1e-12)
+    assert tracks.n_obstacles == 1 and paper_tracks("multi", 0).n_obstacles == 3
+
+
+def test_random_patterns_draw_within_their_ranges():
+    moves = np.diff(paper_tracks("random", 5).positions[:, 0], axis=0)
+    speed = np.linalg.norm(moves, axis=-1)
+    heading = np.rad2deg(np.arctan2(moves[:, 1], moves[:, 0])) % 360.0
+    assert speed.min() >= 0 and speed.max() <= 1.0
+    assert np.all((heading >= 75 - 1e-9) & (heading <= 195 + 1e-9))
+    moves = np.diff(paper_tracks("random-heading", 5).positions[:, 0], axis=0)
+    np.testing.assert_allclose(np.linalg.norm(moves, axis=-1), 0.5)
+
+
+def test_success_without_obstacles_takes_the_straight_line():
+    empty = lambda seed: ObstacleTracks(np.zeros((101, 0, 2)), np.zeros((101, 0), bool),  # noqa: E731
+                                        np.zeros(0))
+    sc = dataclasses.replace(pa.paper_scenario("linear"), obstacles=empty)
+    r = pa.simulate(sc, "paper", seed=0)
+    assert r.status == "success" and r.reached_goal and not r.collided
+    assert r.steps == 29  # ceil(10 sqrt(2) / 0.5) = 29
+    assert r.path_length == pytest.approx(10 * np.sqrt(2))
+    np.testing.assert_allclose(r.robot[-1], [10.0, 10.0])
+
+
+def test_timeout_when_the_time_limit_is_too_short():
+    sc = dataclasses.replace(pa.paper_scenario("random-heading"), max_steps=10)
+    r = pa.simulate(sc, "straight", seed=0)
+    assert r.status == "timeout" and r.steps == 10 and not r.reached_goal
+
+
+def test_a_robot_pinned_by_a_static_obstacle_is_stuck_not_timed_out():
+    # A static obstacle right between robot and goal, with a repulsion so strong the
+    # field has a minimum in front of it: the robot oscillates and makes no progress.
+    def wall(seed: int) -> ObstacleTracks:
+        pos = np.tile([[5.0, 0.0]], (101, 1, 1))
+        return ObstacleTracks(pos, np.ones((101, 1), bool), np.array([0.3]))
+
+    sc = Scenario("pinned", np.array([0.0, 0.0]), np.array([10.0, 0.0]), wall,
+                  robot_speed=0.5, dt=1.0, max_steps=100)
+    r = pa.simulate(sc, "apf", seed=0, c2=5.0, p0=3.0)
+    assert r.status == "stuck"
+    assert r.steps < 100
+    assert not r.collided
+
+
+def test_discomfort_frequency_counts_steps_within_the_discomfort_distance():
+    # Obstacle parked 0.65 m beside the path at x = 2: clearance 0.65 - 0.6 = 0.05 there.
+    def parked(seed: int) -> ObstacleTracks:
+        pos = np.tile([[2.0, 0.65]], (11, 1, 1))
+        return ObstacleTracks(pos, np.ones((11, 1), bool), np.array([0.3]))
+
+    sc = Scenario("parked", np.array([0.0, 0.0]), np.array([4.0, 0.0]), parked,
+                  robot_radius=0.3, robot_speed=1.0, dt=1.0, max_steps=10)
+    r = pa.simulate(sc, "straight", seed=0)
+    # Steps: 0->1, 1->2, 2->3, 3->4. Swept clearances: 1->2 and 2->3 pass x=2 (0.05);
+    # 0->1 ends 1.204 - 0.6 = 0.604 away; 3->4 starts 0.604 away. 2 of 4 steps < 0.2.
+    assert r.status == "success" and r.steps == 4
+    assert r.discomfort_frequency == pytest.approx(0.5)
+    assert r.mean_discomfort_clearance == pytest.approx(0.05)
+    assert r.min_clearance == pytest.approx(0.05)
+
+
+def test_paper_planner_point_robot_avoids_in_random_heading_more_than_straight():
+    # Over a batch of seeds the prediction-based field keeps a larger mean distance
+    # than the blind planner: the field does something.
+    seeds = range(20)
+    sc = pa.paper_scenario("random")
+    d_paper = np.mean([pa.simulate(sc, "paper", seed=s).min_distance for s in seeds])
+    d_straight = np.mean([pa.simulate(sc, "straight", seed=s).min_distance for s in seeds])
+    assert d_paper >= d_straight
