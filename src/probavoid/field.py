@@ -7,6 +7,7 @@ marks the obstacles present. Every function is finite for every finite input.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -20,6 +21,38 @@ __all__ = ["PotentialField", "attraction", "repulsion"]
 
 FloatArray = NDArray[np.float64]
 Repulsion = Literal["paper", "gradient"]
+Regions = PredictionRegion | Sequence[PredictionRegion] | None
+
+
+def as_region_batch(regions: Regions) -> PredictionRegion | None:
+    """One batched region ``(..., N)`` from a batched region, a single one, or a list.
+
+    A list of regions with different ``k`` is stacked with ``k = 1`` and each covariance
+    scaled by its ``k^2``: the same ellipses, which is all the field uses.
+    """
+    if regions is None:
+        return None
+    if isinstance(regions, PredictionRegion):
+        if regions.mean.ndim == 1:
+            vel = None if regions.velocity is None else regions.velocity[None]
+            return PredictionRegion(regions.mean[None], regions.cov[None], regions.k, vel)
+        return regions
+    items = list(regions)
+    if not items:
+        return None
+    for i, r in enumerate(items):
+        if not isinstance(r, PredictionRegion) or r.mean.ndim != 1:
+            raise ValueError(f"regions[{i}]: expected a single PredictionRegion")
+    ks = {r.k for r in items}
+    k = items[0].k if len(ks) == 1 else 1.0
+    scale = [1.0 if len(ks) == 1 else r.k**2 for r in items]
+    vel = np.stack([np.zeros(2) if r.velocity is None else r.velocity for r in items])
+    return PredictionRegion(
+        np.stack([r.mean for r in items]),
+        np.stack([c * r.cov for c, r in zip(scale, items, strict=True)]),
+        k,
+        vel,
+    )
 
 
 def attraction(x: ArrayLike, goal: ArrayLike, c1: float) -> FloatArray:
@@ -118,11 +151,14 @@ class PotentialField:
         self,
         x: ArrayLike,
         goal: ArrayLike,
-        regions: PredictionRegion,
+        regions: Regions,
         mask: ArrayLike | None = None,
     ) -> FloatArray:
         """Eq (18) for every obstacle: ``(..., N, 2)`` (zero where ``mask`` is False)."""
+        regions = as_region_batch(regions)
         xq = as_points(x, "x")[..., None, :]
+        if regions is None:
+            return np.zeros(xq.shape[:-2] + (0, 2))
         xd = regions.nearest_point(xq)
         if regions.velocity is not None:
             fallback = _perp(regions.velocity)
@@ -145,11 +181,16 @@ class PotentialField:
         self,
         x: ArrayLike,
         goal: ArrayLike,
-        regions: PredictionRegion | None,
+        regions: Regions,
         mask: ArrayLike | None = None,
     ) -> FloatArray:
-        """Eq (19): ``F = F_attract + sum F_rep`` over the obstacles, ``(..., 2)``."""
+        """Eq (19): ``F = F_attract + sum F_rep`` over the obstacles, ``(..., 2)``.
+
+        ``regions``: one batched :class:`PredictionRegion` ``(..., N)``, a single region, a
+        list of single regions, or ``None`` (no obstacles).
+        """
         f = attraction(x, goal, self.c1)
+        regions = as_region_batch(regions)
         if regions is not None and regions.mean.shape[-2] > 0:
             f = f + self.repulsions(x, goal, regions, mask).sum(axis=-2)
         return f
@@ -158,7 +199,7 @@ class PotentialField:
         self,
         x: ArrayLike,
         goal: ArrayLike,
-        regions: PredictionRegion | None,
+        regions: Regions,
         dt: float = 1.0,
         mask: ArrayLike | None = None,
     ) -> FloatArray:

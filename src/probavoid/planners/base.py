@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -96,7 +96,8 @@ def _as_history_list(histories: Histories) -> list[FloatArray]:
         if arr.ndim != 3:
             raise ValueError(f"histories: expected (N, T, 2), got {arr.shape}")
         return list(arr)
-    return [as_history(h, f"histories[{i}]") for i, h in enumerate(histories)]
+    items = cast(Sequence[ArrayLike], histories)
+    return [as_history(h, f"histories[{i}]") for i, h in enumerate(items)]
 
 
 def group_histories(histories: list[FloatArray]) -> list[tuple[NDArray[np.intp], FloatArray]]:
