@@ -201,7 +201,9 @@ def nearest_point_on_ellipse(
         outside = general & (z0 * z0 + z1 * z1 > 1.0)
         r0 = (g0 / g1) ** 2
         a = r0 * z0
-        s = np.zeros_like(z0)  # G(0) > 0 outside: start left of the root
+        # Start left of the root: at s = r0 (z0 - 1) or s = z1 - 1 one term of G equals 1,
+        # so G >= 0 there (and G(0) > 0 outside).
+        s = np.maximum(np.maximum(r0 * (z0 - 1.0), z1 - 1.0), 0.0)
         active = outside.copy()
         for _ in range(_NEWTON_MAX_ITER):
             if not np.any(active):
