@@ -1,4 +1,4 @@
-"""The command line: ``probavoid paper | run | predict`` (SPEC §5).
+"""The command line: ``probavoid paper | run | predict | bench`` (SPEC §5).
 
 The CLI is the only place that prints. A wrong input exits with code 2 and one line that
 names the field and the problem — no traceback.
@@ -169,6 +169,109 @@ def predict(
         table.add_row(f"coverage h={h}", f"{cov:.3f}")
     table.add_row("nominal", f"{result['nominal']:.3f}")
     out.print(table)
+
+
+def _split_planners(text: str) -> list[str]:
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    if not names:
+        raise UsageError("--planners: give at least one planner name")
+    return list(dict.fromkeys(names))
+
+
+def _planner_params(items: list[str] | None, planners: list[str]) -> dict[str, dict[str, Any]]:
+    """``--param paper.c1=0.02`` applies to one planner, ``--param c1=0.02`` to all listed."""
+    out: dict[str, dict[str, Any]] = {p: {} for p in planners}
+    for name, value in parse_params(items).items():
+        planner, dot, key = name.rpartition(".")
+        targets = [planner] if dot else planners
+        for t in targets:
+            if t not in out:
+                raise UsageError(f"--param {name}: planner {t!r} is not in --planners")
+            out[t][key] = value
+    return out
+
+
+@app.command()
+def bench(
+    suite: Annotated[str, typer.Option(help="paper | crowd | ethucy")] = "paper",
+    planners: Annotated[str, typer.Option(help="Comma-separated planner names.")] = "straight,apf,paper",
+    episodes: Annotated[
+        int | None, typer.Option(help="Seeds per pattern (paper), episodes (crowd), pedestrians per file (ethucy; default all).")
+    ] = None,
+    first_seed: Annotated[int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")] = 0,
+    pattern: Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")] = None,
+    data: Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")] = None,
+    humans: Annotated[int, typer.Option(help="Crowd suite: number of ORCA humans.")] = 5,
+    param: Annotated[
+        list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
+    ] = None,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="Write per-episode tables and plots here.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Run planners over a benchmark suite and report the per-planner table."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from probavoid import bench as B
+
+    try:
+        names = _split_planners(planners)
+        params = _planner_params(param, names)
+        if humans < 1:
+            raise UsageError(f"--humans: must be >= 1, got {humans}")
+        specs = B.suite_episodes(suite, episodes, first_seed, pattern, data, humans)
+        probe = "straight" not in names
+        run_names = names + (["straight"] if probe else [])
+        with Progress(
+            "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), console=err, transient=True,
+        ) as progress:
+            task = progress.add_task(f"{suite}", total=len(specs) * len(run_names))
+            df = B.run_bench(specs, run_names, params, on_episode=lambda row: progress.advance(task))
+    except ValueError as exc:
+        _fail(str(exc))
+    reference = "human" if "human" in names else "straight"
+    summary_all = B.summarize(df, reference=reference)
+    result = {
+        "suite": suite,
+        "planners": {n: summary_all[n] for n in names},
+        "difficulty": {"planner": "straight", "collision_rate": B.difficulty(df)},
+        "episodes": len(specs),
+        "first_seed": first_seed,
+    }
+    if out_dir is not None:
+        _write_bench_outputs(out_dir, suite, df, specs, names)
+    if as_json:
+        _print_json(result)
+        return
+    table = Table(title=f"{suite} suite, {len(specs)} episodes per planner "
+                        f"(difficulty: straight collides in {result['difficulty']['collision_rate']:.1%})")
+    table.add_column("planner")
+    for key in ("succ", "coll", "t/o", "stuck", "time s", "path m", "clear m", "disc"):
+        table.add_column(key, justify="right")
+    for name, m in result["planners"].items():
+        def f(v: Any, spec: str = ".3f") -> str:
+            return "-" if v is None else format(v, spec)
+        table.add_row(name, f(m["success_rate"]), f(m["collision_rate"]), f(m["timeout_rate"]),
+                      f(m["stuck_rate"]), f(m["mean_time_s"], ".2f"), f(m["mean_path_length"], ".2f"),
+                      f(m["mean_min_clearance"]), f(m["discomfort_frequency"]))
+    out.print(table)
+
+
+def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: list[str]) -> None:
+    from probavoid import bench as B
+    from probavoid import plot as plotting
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    df.to_parquet(out_dir / f"{suite}_episodes.parquet", index=False)
+    df.to_csv(out_dir / f"{suite}_episodes.csv", index=False)
+    plotting.save(plotting.plot_outcomes(df, title=f"{suite} suite"), out_dir / f"{suite}_outcomes.png")
+    plotting.save(plotting.plot_clearances(df, title=f"{suite} suite"), out_dir / f"{suite}_clearance.png")
+    spec = specs[0]
+    tracks = spec.scenario.obstacles(spec.seed)
+    results = {n: B.run_episode(spec, n, tracks=tracks) for n in names}
+    plotting.save(plotting.plot_comparison(results), out_dir / f"{suite}_trajectories.png")
+    plotting.animate_comparison(results, out_dir / f"{suite}_episode.gif")
+    out.print(f"per-episode results and plots written to {out_dir}")
 
 
 def main() -> None:

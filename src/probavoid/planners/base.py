@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
@@ -41,12 +41,14 @@ class EpisodeInfo:
     dt : observation interval, seconds.
     speed : the robot's speed, m/s (its step is ``speed * dt``).
     robot_radius, obstacle_radius : metres (the paper's planner ignores them).
+    reference : (T, 2) the scenario's recorded path, if it has one (``human`` replays it).
     """
 
     dt: float = 1.0
     speed: float = 0.5
     robot_radius: float = 0.3
     obstacle_radius: float = 0.3
+    reference: FloatArray | None = field(default=None, repr=False, compare=False)
 
 
 class Planner:
@@ -171,4 +173,4 @@ def _parameters(factory: Callable[..., Planner]) -> list[str]:
 
 def _load_builtin() -> None:
     # Importing the modules registers their planners.
-    from probavoid.planners import potential  # noqa: F401
+    from probavoid.planners import peers, potential, replay  # noqa: F401

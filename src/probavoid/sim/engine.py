@@ -120,6 +120,7 @@ def simulate(
             speed=scenario.robot_speed,
             robot_radius=scenario.robot_radius,
             obstacle_radius=float(tracks.radius.max()) if tracks.n_obstacles else 0.0,
+            reference=scenario.reference,
         )
     )
     radii = scenario.robot_radius + tracks.radius

@@ -81,6 +81,8 @@ class Scenario:
         ``stuck_progress`` metres).
     discomfort_dist : clearance (metres) under which a step counts as discomfort.
     stop_on_collision : end the episode at the first collision (default, as CrowdSim).
+    reference : (T, 2) a recorded path for the task, if any (ETH/UCY: the replaced
+        pedestrian's); the ``human`` planner replays it.
     """
 
     name: str
@@ -96,6 +98,7 @@ class Scenario:
     stuck_progress: float = 0.1
     discomfort_dist: float = 0.2
     stop_on_collision: bool = True
+    reference: FloatArray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         start = as_points(self.start, "start")

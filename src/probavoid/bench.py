@@ -1,0 +1,224 @@
+"""Benchmark suites × planners → one row per episode, and the per-planner table (SPEC §4–5).
+
+Suites:
+
+- ``paper``: the paper's patterns (SPEC §2.1), seeds ``S .. S+N-1`` for each pattern.
+- ``crowd``: CrowdSim's circle crossing (SPEC §2.2), seeds ``S .. S+N-1``.
+- ``ethucy``: replace-one-pedestrian on ETH/UCY files (SPEC §2.3); the "seed" is the
+  index of the replaced pedestrian among the file's eligible ones.
+
+Per planner (``summarize``): rates of the four statuses over all episodes;
+``mean_time_s`` and ``mean_path_length`` over the successful episodes (CrowdNav reports
+navigation time that way); ``mean_min_clearance`` over all episodes;
+``discomfort_frequency`` = discomfort steps / all steps (CrowdNav's "frequency of being
+in danger"). The suite's *difficulty* is the collision rate of ``straight``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from probavoid.planners.base import make_planner
+from probavoid.sim.engine import EpisodeResult, simulate
+from probavoid.sim.scenario import ObstacleTracks, Scenario
+
+__all__ = [
+    "SUITES",
+    "EpisodeSpec",
+    "suite_episodes",
+    "run_episode",
+    "run_bench",
+    "summarize",
+    "SUMMARY_KEYS",
+]
+
+SUITES = ("paper", "crowd", "ethucy")
+DEFAULT_EPISODES = {"paper": 100, "crowd": 500, "ethucy": None}
+SUMMARY_KEYS = (
+    "episodes",
+    "success_rate",
+    "collision_rate",
+    "timeout_rate",
+    "stuck_rate",
+    "mean_time_s",
+    "mean_path_length",
+    "mean_min_clearance",
+    "discomfort_frequency",
+)
+STATUSES = ("success", "collision", "timeout", "stuck")
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode of a suite: a scenario and its seed (or replaced pedestrian)."""
+
+    suite: str
+    scenario: Scenario
+    seed: int
+    group: str  # pattern, "humans=N" or the recording's name
+
+
+def suite_episodes(
+    suite: str,
+    episodes: int | None = None,
+    first_seed: int = 0,
+    pattern: str | None = None,
+    data: Sequence[str | Path] | None = None,
+    humans: int = 5,
+) -> list[EpisodeSpec]:
+    """The episodes of a suite, in a fixed order."""
+    if suite not in SUITES:
+        raise ValueError(f"suite: unknown name {suite!r} (known: {', '.join(SUITES)})")
+    if episodes is not None and episodes < 1:
+        raise ValueError(f"episodes: must be >= 1, got {episodes}")
+    if first_seed < 0:
+        raise ValueError(f"first_seed: must be >= 0, got {first_seed}")
+    n = DEFAULT_EPISODES[suite] if episodes is None else episodes
+    if suite == "paper":
+        from probavoid.scenarios.paper import PATTERNS, paper_scenario
+
+        if pattern is not None and pattern not in PATTERNS:
+            raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
+        patterns = PATTERNS if pattern is None else (pattern,)
+        assert n is not None
+        return [
+            EpisodeSpec(suite, paper_scenario(p), s, p)
+            for p in patterns
+            for s in range(first_seed, first_seed + n)
+        ]
+    if pattern is not None:
+        raise ValueError(f"pattern: only the paper suite has patterns (suite {suite!r})")
+    if suite == "crowd":
+        from probavoid.scenarios.crowd import crowd_scenario
+
+        assert n is not None
+        sc = crowd_scenario(humans=humans)
+        return [EpisodeSpec(suite, sc, s, f"humans={humans}") for s in range(first_seed, first_seed + n)]
+    from probavoid.data.ethucy import default_data_files
+    from probavoid.scenarios.ethucy import ethucy_episodes
+
+    files = list(data) if data else default_data_files()
+    if not files:
+        raise ValueError("data: no ETH/UCY files given and none found in the default data dir")
+    specs = []
+    for f in files:
+        for i, ep in enumerate(ethucy_episodes(f, n, first_seed)):
+            specs.append(EpisodeSpec(suite, ep.scenario, first_seed + i, ep.recording))
+    return specs
+
+
+def _with_fixed_tracks(scenario: Scenario, tracks: ObstacleTracks) -> Scenario:
+    return dataclasses.replace(scenario, obstacles=lambda seed: tracks)
+
+
+def row_of(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
+    """The per-episode table row."""
+    m = result.metrics()
+    m.pop("first_collision_step")
+    disc = int((result.step_clearance < spec.scenario.discomfort_dist).sum())
+    return {
+        "suite": spec.suite,
+        "group": spec.group,
+        **m,
+        "success": result.success,
+        "discomfort_steps": disc,
+        "n_steps": result.steps,
+    }
+
+
+def run_episode(
+    spec: EpisodeSpec, planner: str, params: dict[str, Any] | None = None,
+    tracks: ObstacleTracks | None = None,
+) -> EpisodeResult:
+    """One episode of ``spec`` with ``planner`` (fresh planner instance)."""
+    sc = spec.scenario if tracks is None else _with_fixed_tracks(spec.scenario, tracks)
+    return simulate(sc, make_planner(planner, **(params or {})), seed=spec.seed)
+
+
+def run_bench(
+    specs: Sequence[EpisodeSpec],
+    planners: Sequence[str],
+    params: dict[str, dict[str, Any]] | None = None,
+    on_episode: Callable[[dict[str, Any]], None] | None = None,
+    skip: Callable[[EpisodeSpec, str], bool] | None = None,
+) -> pd.DataFrame:
+    """Every planner on every episode; the obstacle motion of an episode is generated once
+    and shared by all planners. ``on_episode`` is called with each finished row."""
+    params = params or {}
+    for p in planners:
+        make_planner(p, **params.get(p, {}))  # fail fast on a bad name or parameter
+    rows = []
+    for spec in specs:
+        todo = [p for p in planners if skip is None or not skip(spec, p)]
+        if not todo:
+            continue
+        tracks = spec.scenario.obstacles(spec.seed)
+        for p in todo:
+            row = row_of(spec, run_episode(spec, p, params.get(p), tracks))
+            rows.append(row)
+            if on_episode is not None:
+                on_episode(row)
+    return pd.DataFrame(rows)
+
+
+def _mean(values: Iterable[float]) -> float | None:
+    arr = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    return float(arr.mean()) if arr.size else None
+
+
+def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[str, Any]]:
+    """Per-planner metrics (the keys of SPEC §5), in the planners' first-seen order.
+
+    With ``reference`` (``straight`` or ``human``) also ``path_length_ratio`` and
+    ``time_ratio``: the mean per-episode ratio to the reference over the episodes both
+    finished successfully.
+    """
+    out: dict[str, dict[str, Any]] = {}
+    if df.empty:
+        return out
+    ref = None
+    if reference is not None and reference in set(df["planner"]):
+        ref = df[df["planner"] == reference].set_index(["group", "seed"])
+    for planner in dict.fromkeys(df["planner"]):
+        d = df[df["planner"] == planner]
+        ok = d[d["status"] == "success"]
+        total_steps = int(d["n_steps"].sum())
+        entry: dict[str, Any] = {"episodes": int(len(d))}
+        for status in STATUSES:
+            entry[f"{status}_rate"] = float((d["status"] == status).mean())
+        entry["mean_time_s"] = _mean(ok["time_s"])
+        entry["mean_path_length"] = _mean(ok["path_length"])
+        entry["mean_min_clearance"] = _mean(d["min_clearance"])
+        entry["discomfort_frequency"] = (
+            float(d["discomfort_steps"].sum()) / total_steps if total_steps else 0.0
+        )
+        if ref is not None:
+            both = ok.set_index(["group", "seed"]).join(
+                ref[ref["status"] == "success"][["time_s", "path_length"]],
+                rsuffix="_ref", how="inner",
+            )
+            entry[f"path_length_ratio_vs_{reference}"] = _mean(
+                both["path_length"] / both["path_length_ref"]
+            )
+            entry[f"time_ratio_vs_{reference}"] = _mean(both["time_s"] / both["time_s_ref"])
+        out[str(planner)] = entry
+    return out
+
+
+def difficulty(df: pd.DataFrame) -> float | None:
+    """The collision rate of ``straight`` (the planner that ignores obstacles)."""
+    d = df[df["planner"] == "straight"]
+    return float((d["status"] == "collision").mean()) if len(d) else None
+
+
+def straight_difficulty(specs: Sequence[EpisodeSpec]) -> float:
+    """Run ``straight`` on the suite to measure its difficulty."""
+    return difficulty(run_bench(specs, ["straight"])) or 0.0
