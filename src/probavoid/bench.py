@@ -101,7 +101,9 @@ def suite_episodes(
 
         assert n is not None
         sc = crowd_scenario(humans=humans)
-        return [EpisodeSpec(suite, sc, s, f"humans={humans}") for s in range(first_seed, first_seed + n)]
+        return [
+            EpisodeSpec(suite, sc, s, f"humans={humans}") for s in range(first_seed, first_seed + n)
+        ]
     from probavoid.data.ethucy import default_data_files
     from probavoid.scenarios.ethucy import ethucy_episodes
 
@@ -135,7 +137,9 @@ def row_of(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
 
 
 def run_episode(
-    spec: EpisodeSpec, planner: str, params: dict[str, Any] | None = None,
+    spec: EpisodeSpec,
+    planner: str,
+    params: dict[str, Any] | None = None,
     tracks: ObstacleTracks | None = None,
 ) -> EpisodeResult:
     """One episode of ``spec`` with ``planner`` (fresh planner instance)."""
@@ -203,7 +207,8 @@ def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[
         if ref is not None:
             both = ok.set_index(["group", "seed"]).join(
                 ref[ref["status"] == "success"][["time_s", "path_length"]],
-                rsuffix="_ref", how="inner",
+                rsuffix="_ref",
+                how="inner",
             )
             entry[f"path_length_ratio_vs_{reference}"] = _mean(
                 both["path_length"] / both["path_length_ref"]

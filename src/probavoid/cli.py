@@ -99,8 +99,14 @@ def paper(
         table.add_column(col)
     for pattern, by_planner in summary["patterns"].items():
         m = by_planner["paper"]
-        table.add_row(pattern, m["status"], str(m["collided"]), f"{m['min_distance']:.3f}",
-                      f"{m['path_length']:.2f}", str(m["steps"]))
+        table.add_row(
+            pattern,
+            m["status"],
+            str(m["collided"]),
+            f"{m['min_distance']:.3f}",
+            f"{m['path_length']:.2f}",
+            str(m["steps"]),
+        )
     out.print(table)
     out.print(f"figures, summary.json and results.md written to {out_dir}")
 
@@ -194,18 +200,30 @@ def _planner_params(items: list[str] | None, planners: list[str]) -> dict[str, d
 @app.command()
 def bench(
     suite: Annotated[str, typer.Option(help="paper | crowd | ethucy")] = "paper",
-    planners: Annotated[str, typer.Option(help="Comma-separated planner names.")] = "straight,apf,paper",
+    planners: Annotated[
+        str, typer.Option(help="Comma-separated planner names.")
+    ] = "straight,apf,paper",
     episodes: Annotated[
-        int | None, typer.Option(help="Seeds per pattern (paper), episodes (crowd), pedestrians per file (ethucy; default all).")
+        int | None,
+        typer.Option(
+            help="Seeds per pattern (paper), episodes (crowd), "
+            "pedestrians per file (ethucy; default all)."
+        ),
     ] = None,
-    first_seed: Annotated[int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")] = 0,
+    first_seed: Annotated[
+        int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")
+    ] = 0,
     pattern: Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")] = None,
-    data: Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")] = None,
+    data: Annotated[
+        list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")
+    ] = None,
     humans: Annotated[int, typer.Option(help="Crowd suite: number of ORCA humans.")] = 5,
     param: Annotated[
         list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
     ] = None,
-    out_dir: Annotated[Path | None, typer.Option("--out", help="Write per-episode tables and plots here.")] = None,
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", help="Write per-episode tables and plots here.")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Run planners over a benchmark suite and report the per-planner table."""
@@ -222,16 +240,22 @@ def bench(
         probe = "straight" not in names
         run_names = names + (["straight"] if probe else [])
         with Progress(
-            "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=err, transient=True,
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=err,
+            transient=True,
         ) as progress:
             task = progress.add_task(f"{suite}", total=len(specs) * len(run_names))
-            df = B.run_bench(specs, run_names, params, on_episode=lambda row: progress.advance(task))
+            df = B.run_bench(
+                specs, run_names, params, on_episode=lambda row: progress.advance(task)
+            )
     except ValueError as exc:
         _fail(str(exc))
     reference = "human" if "human" in names else "straight"
     summary_all = B.summarize(df, reference=reference)
-    result = {
+    result: dict[str, Any] = {
         "suite": suite,
         "planners": {n: summary_all[n] for n in names},
         "difficulty": {"planner": "straight", "collision_rate": B.difficulty(df)},
@@ -243,17 +267,29 @@ def bench(
     if as_json:
         _print_json(result)
         return
-    table = Table(title=f"{suite} suite, {len(specs)} episodes per planner "
-                        f"(difficulty: straight collides in {result['difficulty']['collision_rate']:.1%})")
+    table = Table(
+        title=f"{suite} suite, {len(specs)} episodes per planner "
+        f"(difficulty: straight collides in {result['difficulty']['collision_rate']:.1%})"
+    )
     table.add_column("planner")
     for key in ("succ", "coll", "t/o", "stuck", "time s", "path m", "clear m", "disc"):
         table.add_column(key, justify="right")
     for name, m in result["planners"].items():
+
         def f(v: Any, spec: str = ".3f") -> str:
             return "-" if v is None else format(v, spec)
-        table.add_row(name, f(m["success_rate"]), f(m["collision_rate"]), f(m["timeout_rate"]),
-                      f(m["stuck_rate"]), f(m["mean_time_s"], ".2f"), f(m["mean_path_length"], ".2f"),
-                      f(m["mean_min_clearance"]), f(m["discomfort_frequency"]))
+
+        table.add_row(
+            name,
+            f(m["success_rate"]),
+            f(m["collision_rate"]),
+            f(m["timeout_rate"]),
+            f(m["stuck_rate"]),
+            f(m["mean_time_s"], ".2f"),
+            f(m["mean_path_length"], ".2f"),
+            f(m["mean_min_clearance"]),
+            f(m["discomfort_frequency"]),
+        )
     out.print(table)
 
 
@@ -264,8 +300,12 @@ def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: 
     out_dir.mkdir(parents=True, exist_ok=True)
     df.to_parquet(out_dir / f"{suite}_episodes.parquet", index=False)
     df.to_csv(out_dir / f"{suite}_episodes.csv", index=False)
-    plotting.save(plotting.plot_outcomes(df, title=f"{suite} suite"), out_dir / f"{suite}_outcomes.png")
-    plotting.save(plotting.plot_clearances(df, title=f"{suite} suite"), out_dir / f"{suite}_clearance.png")
+    plotting.save(
+        plotting.plot_outcomes(df, title=f"{suite} suite"), out_dir / f"{suite}_outcomes.png"
+    )
+    plotting.save(
+        plotting.plot_clearances(df, title=f"{suite} suite"), out_dir / f"{suite}_clearance.png"
+    )
     spec = specs[0]
     tracks = spec.scenario.obstacles(spec.seed)
     results = {n: B.run_episode(spec, n, tracks=tracks) for n in names}
