@@ -314,6 +314,82 @@ def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: 
     out.print(f"per-episode results and plots written to {out_dir}")
 
 
+@app.command()
+def sweep(
+    suite: Annotated[str, typer.Option(help="paper | crowd | ethucy")] = "paper",
+    planner: Annotated[str, typer.Option(help="Planner name.")] = "paper",
+    grid: Annotated[
+        list[str] | None, typer.Option("--grid", help="NAME=V1,V2,... (repeatable).")
+    ] = None,
+    episodes: Annotated[
+        int | None, typer.Option(help="Episodes per grid point (per group).")
+    ] = None,
+    first_seed: Annotated[int, typer.Option("--first-seed", help="First seed S.")] = 0,
+    pattern: Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")] = None,
+    data: Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s).")] = None,
+    humans: Annotated[int, typer.Option(help="Crowd suite: number of humans.")] = 5,
+    workers: Annotated[int, typer.Option(help="Local dask workers (processes).")] = 2,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Address of an existing dask scheduler.")
+    ] = None,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="Write the rows here.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """A grid of planner parameters x a suite's episodes, run on dask.distributed."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from probavoid import sweep as S
+
+    try:
+        g = S.parse_grid(grid or [])
+        n_points = len(S.grid_points(g))
+        with Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=err,
+            transient=True,
+        ) as progress:
+            task = progress.add_task(f"sweep {planner} on {suite}", total=None)
+            df = S.run_sweep(
+                suite,
+                planner,
+                g,
+                episodes,
+                first_seed,
+                pattern,
+                data,
+                humans,
+                workers=workers,
+                scheduler=scheduler,
+                on_task=lambda: progress.advance(task),
+            )
+        rows = S.sweep_table(df, g)
+    except ValueError as exc:
+        _fail(str(exc))
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        df.to_parquet(out_dir / "sweep_episodes.parquet", index=False)
+        df.to_csv(out_dir / "sweep_episodes.csv", index=False)
+    if as_json:
+        _print_json({"suite": suite, "planner": planner, "rows": rows})
+        return
+    table = Table(title=f"sweep: {planner} on {suite}, {n_points} grid points")
+    for col in [*g, "success", "collision", "stuck", "time s", "clear m"]:
+        table.add_column(col, justify="right")
+    for r in rows:
+        table.add_row(
+            *[str(r[k]) for k in g],
+            f"{r['success_rate']:.3f}",
+            f"{r['collision_rate']:.3f}",
+            f"{r['stuck_rate']:.3f}",
+            "-" if r["mean_time_s"] is None else f"{r['mean_time_s']:.2f}",
+            "-" if r["mean_min_clearance"] is None else f"{r['mean_min_clearance']:.3f}",
+        )
+    out.print(table)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
