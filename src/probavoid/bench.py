@@ -205,10 +205,9 @@ def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[
             float(d["discomfort_steps"].sum()) / total_steps if total_steps else 0.0
         )
         if ref is not None:
-            both = ok.set_index(["group", "seed"]).join(
-                ref[ref["status"] == "success"][["time_s", "path_length"]],
-                rsuffix="_ref",
-                how="inner",
+            ref_ok = ref[ref["status"] == "success"][["time_s", "path_length"]]
+            both = ok.set_index(["group", "seed"])[["time_s", "path_length"]].merge(
+                ref_ok.add_suffix("_ref"), left_index=True, right_index=True, how="inner"
             )
             entry[f"path_length_ratio_vs_{reference}"] = _mean(
                 both["path_length"] / both["path_length_ref"]

@@ -262,6 +262,14 @@ def bench(
         "episodes": len(specs),
         "first_seed": first_seed,
     }
+    if df["group"].nunique() > 1:  # patterns or scenes, each on its own
+        result["groups"] = {
+            str(g): {
+                "planners": B.summarize(d, reference=reference),
+                "difficulty": B.difficulty(d),
+            }
+            for g, d in df.groupby("group", sort=False)
+        }
     if out_dir is not None:
         _write_bench_outputs(out_dir, suite, df, specs, names)
     if as_json:
