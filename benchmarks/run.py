@@ -73,7 +73,8 @@ def main() -> None:
         table.add_row(k, f"{v:.2f}")
     Console().print(table)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench.json").write_text(json.dumps({"machine": machine, "results": rows}, indent=2))
+    report = {"machine": machine, "results": rows}
+    (args.out / "bench.json").write_text(json.dumps(report, indent=2))
 
 
 if __name__ == "__main__":

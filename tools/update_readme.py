@@ -81,7 +81,8 @@ def _fmt(v: object, spec: str = ".3f") -> str:
 
 
 def _table(planners: dict, ratio_key: str | None = None) -> list[str]:
-    head = "| planner | success | collision | timeout | stuck | time [s] | path [m] | min clearance [m] | discomfort |"
+    head = ("| planner | success | collision | timeout | stuck | time [s] | path [m] "
+            "| min clearance [m] | discomfort |")
     cols = 9
     if ratio_key:
         head += f" path ratio vs {ratio_key} | time ratio vs {ratio_key} |"
