@@ -6,13 +6,20 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
 from probavoid.sim.collision import swept_min_distance
 from probavoid.sim.scenario import ObstacleTracks, Scenario
 
-__all__ = ["EpisodeResult", "simulate", "observe_histories", "MAX_HISTORY"]
+__all__ = [
+    "EpisodeResult",
+    "EpisodeStepper",
+    "MAX_HISTORY",
+    "episode_info",
+    "observe_histories",
+    "simulate",
+]
 
 FloatArray = NDArray[np.float64]
 Status = Literal["success", "collision", "timeout", "stuck"]
@@ -92,6 +99,167 @@ def observe_histories(
     return histories, visible
 
 
+def episode_info(scenario: Scenario, tracks: ObstacleTracks) -> EpisodeInfo:
+    """What a planner is told at the start of an episode of ``scenario`` with ``tracks``."""
+    return EpisodeInfo(
+        dt=scenario.dt,
+        speed=scenario.robot_speed,
+        robot_radius=scenario.robot_radius,
+        obstacle_radius=float(tracks.radius.max()) if tracks.n_obstacles else 0.0,
+        reference=scenario.reference,
+    )
+
+
+class EpisodeStepper:
+    """One episode, one step at a time: the body of :func:`simulate`'s loop.
+
+    ``observe()`` gives what the robot sees now; ``advance(x_next)`` moves the robot there,
+    checks the swept collision against the obstacles' motion over the step and updates
+    the metrics; ``done`` says when the episode is over (goal, collision, stuck or time
+    limit) and ``result()`` scores it. :func:`simulate` and the Gymnasium environments
+    (:mod:`probavoid.envs`) both drive this, so an episode is the same whoever drives it.
+
+    Parameters
+    ----------
+    scenario : the task.
+    tracks : the obstacles' motion, at least ``max_steps + 1`` samples.
+    seed : recorded in the result.
+    planner : name recorded in the result and in error messages.
+    """
+
+    def __init__(
+        self, scenario: Scenario, tracks: ObstacleTracks, seed: int = 0, planner: str = "planner"
+    ) -> None:
+        if tracks.n_samples < scenario.max_steps + 1:
+            raise ValueError(
+                f"obstacles: {tracks.n_samples} samples, "
+                f"need max_steps + 1 = {scenario.max_steps + 1}"
+            )
+        self.scenario = scenario
+        self.tracks = tracks
+        self.seed = int(seed)
+        self.planner = planner
+        self._radii = scenario.robot_radius + tracks.radius
+        self.x = scenario.start.copy()
+        self._robot = [self.x.copy()]
+        self._clear_steps: list[float] = []
+        self.min_distance = np.inf
+        self.min_clearance = np.inf
+        self.first_collision: int | None = None
+        self._best_goal_dist = float(np.linalg.norm(scenario.goal - self.x))
+        self._best_at = 0
+        self._stuck = False
+        self.reached = self._best_goal_dist <= scenario.goal_tolerance
+        self.steps = 0
+
+        # Distances at t = 0, before anyone moves.
+        p0 = tracks.present[0]
+        if np.any(p0):
+            d0 = np.linalg.norm(tracks.positions[0, p0] - self.x, axis=-1)
+            self.min_distance = float(d0.min())
+            self.min_clearance = float((d0 - self._radii[p0]).min())
+            if self.min_clearance < 0:
+                self.first_collision = 0
+
+    @property
+    def done(self) -> bool:
+        """Goal reached, a collision (when the scenario stops there), stuck or time up."""
+        return (
+            self.reached
+            or (self.first_collision is not None and self.scenario.stop_on_collision)
+            or self._stuck
+            or self.steps >= self.scenario.max_steps
+        )
+
+    @property
+    def status(self) -> Status:
+        """The episode's status so far (final once ``done``): a collision overrides
+        reaching the goal; ``timeout`` until something else happened."""
+        if self.first_collision is not None:
+            return "collision"
+        if self.reached:
+            return "success"
+        if self._stuck:
+            return "stuck"
+        return "timeout"
+
+    @property
+    def robot(self) -> FloatArray:
+        """(steps + 1, 2) the robot's positions so far."""
+        return np.array(self._robot)
+
+    def observe(self, max_history: int = MAX_HISTORY) -> tuple[list[FloatArray], NDArray[np.intp]]:
+        """What the robot sees now (:func:`observe_histories` at the current step)."""
+        return observe_histories(self.tracks, self.steps, max_history)
+
+    def advance(self, x_next: ArrayLike) -> float:
+        """Move the robot to ``x_next`` over one step; return the step's clearance (the
+        smallest over the obstacles, swept; ``inf`` with none present)."""
+        if self.done:
+            raise RuntimeError("episode: already over, start a new one")
+        i = self.steps
+        x_next = np.asarray(x_next, dtype=np.float64)
+        if x_next.shape != (2,) or not np.all(np.isfinite(x_next)):
+            raise RuntimeError(f"planner {self.planner!r} returned {x_next!r} at step {i}")
+        scenario, tracks, x = self.scenario, self.tracks, self.x
+        steps = i + 1
+        self.steps = steps
+        now, nxt = tracks.present[i], tracks.present[i + 1]
+        step_clear = np.inf
+        if np.any(nxt):
+            both = now & nxt
+            d = np.full(tracks.n_obstacles, np.inf)
+            d[both] = swept_min_distance(
+                x, x_next, tracks.positions[i, both], tracks.positions[i + 1, both]
+            )
+            appear = nxt & ~now  # seen only at the end of the step
+            d[appear] = np.linalg.norm(tracks.positions[i + 1, appear] - x_next, axis=-1)
+            c = d - self._radii
+            step_clear = float(c[nxt].min())
+            self.min_distance = min(self.min_distance, float(d[nxt].min()))
+            self.min_clearance = min(self.min_clearance, step_clear)
+            if step_clear < 0 and self.first_collision is None:
+                self.first_collision = steps
+        self._clear_steps.append(step_clear)
+        self.x = x_next
+        self._robot.append(x_next.copy())
+        gd = float(np.linalg.norm(scenario.goal - x_next))
+        if gd <= scenario.goal_tolerance:
+            self.reached = True
+        if gd < self._best_goal_dist - scenario.stuck_progress:
+            self._best_goal_dist, self._best_at = gd, steps
+        elif steps - self._best_at >= scenario.stuck_steps and not self.reached:
+            self._stuck = True
+        return step_clear
+
+    def result(self) -> EpisodeResult:
+        """The episode scored (SPEC §4); call it once ``done``, or to score it so far."""
+        traj = self.robot
+        path = float(np.linalg.norm(np.diff(traj, axis=0), axis=-1).sum())
+        cs = np.array(self._clear_steps, dtype=np.float64)
+        disc = cs < self.scenario.discomfort_dist
+        min_dist, min_clear = self.min_distance, self.min_clearance
+        return EpisodeResult(
+            scenario=self.scenario.name,
+            planner=self.planner,
+            seed=self.seed,
+            status=self.status,
+            steps=self.steps,
+            time_s=self.steps * self.scenario.dt,
+            path_length=path,
+            min_distance=float(min_dist) if np.isfinite(min_dist) else float("inf"),
+            min_clearance=float(min_clear) if np.isfinite(min_clear) else float("inf"),
+            discomfort_frequency=float(disc.mean()) if cs.size else 0.0,
+            mean_discomfort_clearance=float(cs[disc].mean()) if np.any(disc) else 0.0,
+            reached_goal=bool(self.reached),
+            collided=self.first_collision is not None,
+            first_collision_step=self.first_collision,
+            robot=traj,
+            tracks=self.tracks,
+            step_clearance=cs,
+        )
+
+
 def simulate(
     scenario: Scenario,
     planner: str | Planner = "paper",
@@ -110,104 +278,10 @@ def simulate(
             raise ValueError("params: only allowed when planner is given by name")
         plan = planner
     tracks = scenario.obstacles(int(seed))
-    if tracks.n_samples < scenario.max_steps + 1:
-        raise ValueError(
-            f"obstacles: {tracks.n_samples} samples, need max_steps + 1 = {scenario.max_steps + 1}"
-        )
-    plan.reset(
-        EpisodeInfo(
-            dt=scenario.dt,
-            speed=scenario.robot_speed,
-            robot_radius=scenario.robot_radius,
-            obstacle_radius=float(tracks.radius.max()) if tracks.n_obstacles else 0.0,
-            reference=scenario.reference,
-        )
-    )
-    radii = scenario.robot_radius + tracks.radius
+    episode = EpisodeStepper(scenario, tracks, int(seed), plan.name)
+    plan.reset(episode_info(scenario, tracks))
     goal = scenario.goal
-    x = scenario.start.copy()
-    robot = [x.copy()]
-    clear_steps: list[float] = []
-    min_dist = np.inf
-    min_clear = np.inf
-    first_collision: int | None = None
-    best_goal_dist = float(np.linalg.norm(goal - x))
-    best_at = 0
-    status: Status = "timeout"
-    reached = best_goal_dist <= scenario.goal_tolerance
-
-    # Distances at t = 0, before anyone moves.
-    p0 = tracks.present[0]
-    if np.any(p0):
-        d0 = np.linalg.norm(tracks.positions[0, p0] - x, axis=-1)
-        min_dist = float(d0.min())
-        min_clear = float((d0 - radii[p0]).min())
-        if min_clear < 0:
-            first_collision = 0
-
-    steps = 0
-    if reached:
-        status = "success"
-    for i in range(scenario.max_steps):
-        if reached or (first_collision is not None and scenario.stop_on_collision):
-            break
-        histories, _ = observe_histories(tracks, i)
-        x_next = np.asarray(plan.plan(x, goal, histories, scenario.dt), dtype=np.float64)
-        if x_next.shape != (2,) or not np.all(np.isfinite(x_next)):
-            raise RuntimeError(f"planner {plan.name!r} returned {x_next!r} at step {i}")
-        steps = i + 1
-        now, nxt = tracks.present[i], tracks.present[i + 1]
-        step_clear = np.inf
-        if np.any(nxt):
-            both = now & nxt
-            d = np.full(tracks.n_obstacles, np.inf)
-            d[both] = swept_min_distance(
-                x, x_next, tracks.positions[i, both], tracks.positions[i + 1, both]
-            )
-            appear = nxt & ~now  # seen only at the end of the step
-            d[appear] = np.linalg.norm(tracks.positions[i + 1, appear] - x_next, axis=-1)
-            c = d - radii
-            step_clear = float(c[nxt].min())
-            min_dist = min(min_dist, float(d[nxt].min()))
-            min_clear = min(min_clear, step_clear)
-            if step_clear < 0 and first_collision is None:
-                first_collision = steps
-        clear_steps.append(step_clear)
-        x = x_next
-        robot.append(x.copy())
-        gd = float(np.linalg.norm(goal - x))
-        if gd <= scenario.goal_tolerance:
-            reached = True
-        if gd < best_goal_dist - scenario.stuck_progress:
-            best_goal_dist, best_at = gd, steps
-        elif steps - best_at >= scenario.stuck_steps and not reached:
-            status = "stuck"
-            break
-    if first_collision is not None:
-        status = "collision"
-    elif reached:
-        status = "success"
-
-    traj = np.array(robot)
-    path = float(np.linalg.norm(np.diff(traj, axis=0), axis=-1).sum())
-    cs = np.array(clear_steps, dtype=np.float64)
-    disc = cs < scenario.discomfort_dist
-    return EpisodeResult(
-        scenario=scenario.name,
-        planner=plan.name,
-        seed=int(seed),
-        status=status,
-        steps=steps,
-        time_s=steps * scenario.dt,
-        path_length=path,
-        min_distance=float(min_dist) if np.isfinite(min_dist) else float("inf"),
-        min_clearance=float(min_clear) if np.isfinite(min_clear) else float("inf"),
-        discomfort_frequency=float(disc.mean()) if cs.size else 0.0,
-        mean_discomfort_clearance=float(cs[disc].mean()) if np.any(disc) else 0.0,
-        reached_goal=bool(reached),
-        collided=first_collision is not None,
-        first_collision_step=first_collision,
-        robot=traj,
-        tracks=tracks,
-        step_clearance=cs,
-    )
+    while not episode.done:
+        histories, _ = episode.observe()
+        episode.advance(plan.plan(episode.x, goal, histories, scenario.dt))
+    return episode.result()
