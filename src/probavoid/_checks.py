@@ -2,13 +2,28 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
+def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``value`` as a float array; anything that is not numbers (``None``, text, ragged
+    lists, complex) is a ``ValueError`` naming ``name``."""
+    if value is None:
+        raise ValueError(f"{name}: expected an array of numbers, got None")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", np.exceptions.ComplexWarning)
+            return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, np.exceptions.ComplexWarning) as exc:
+        raise ValueError(f"{name}: expected an array of numbers ({exc})") from None
+
+
 def as_points(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """``value`` as a float array whose last axis has length 2, all finite."""
-    arr = np.asarray(value, dtype=np.float64)
+    arr = as_float_array(value, name)
     if arr.ndim < 1 or arr.shape[-1] != 2:
         raise ValueError(f"{name}: expected shape (..., 2), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -26,7 +41,7 @@ def as_history(value: ArrayLike, name: str = "history") -> NDArray[np.float64]:
 
 def as_cov(value: ArrayLike, name: str = "cov") -> NDArray[np.float64]:
     """A covariance ``(..., 2, 2)``: finite, symmetric, positive semi-definite."""
-    arr = np.asarray(value, dtype=np.float64)
+    arr = as_float_array(value, name)
     if arr.ndim < 2 or arr.shape[-2:] != (2, 2):
         raise ValueError(f"{name}: expected shape (..., 2, 2), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -43,8 +58,26 @@ def as_cov(value: ArrayLike, name: str = "cov") -> NDArray[np.float64]:
 
 def positive(value: float, name: str, *, allow_zero: bool = False) -> float:
     """A finite float that is > 0 (or >= 0)."""
-    v = float(value)
+    bound = ">= 0" if allow_zero else "> 0"
+    v = _real(value, name, f"finite and {bound}")
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{name}: must be finite and {bound}, got {value!r}")
     return v
+
+
+def _real(value: object, name: str, what: str) -> float:
+    if isinstance(value, bool | str | bytes) or value is None:
+        raise ValueError(f"{name}: must be a number, {what}, got {value!r}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number, {what}, got {value!r}") from None
+
+
+def positive_int(value: object, name: str, *, allow_zero: bool = False) -> int:
+    """An integer (``int`` or an integral float) that is >= 1 (or >= 0)."""
+    bound = 0 if allow_zero else 1
+    v = _real(value, name, f"an integer >= {bound}")
+    if not np.isfinite(v) or v != int(v) or v < bound:
+        raise ValueError(f"{name}: must be an integer >= {bound}, got {value!r}")
+    return int(v)

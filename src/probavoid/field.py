@@ -55,6 +55,36 @@ def as_region_batch(regions: Regions) -> PredictionRegion | None:
     )
 
 
+def _check_batch(
+    x: FloatArray, goal: FloatArray, regions: PredictionRegion | None, mask: ArrayLike | None
+) -> None:
+    """Shapes: ``x``, ``goal`` (..., 2) broadcast; ``regions`` (..., N) and ``mask`` (..., N)
+    broadcast against the robot's batch. A ``ValueError`` names the argument that does not."""
+    try:
+        batch = np.broadcast_shapes(x.shape[:-1], goal.shape[:-1])
+    except ValueError:
+        raise ValueError(
+            f"goal: shape {goal.shape} does not broadcast against x {x.shape}"
+        ) from None
+    if regions is None:
+        return
+    n_batch = regions.mean.shape[:-1]  # (..., N)
+    try:
+        np.broadcast_shapes(batch, n_batch[:-1])
+    except ValueError:
+        raise ValueError(
+            f"regions: batch shape {n_batch} (..., N) does not broadcast against x {x.shape}"
+        ) from None
+    if mask is not None:
+        m = np.shape(mask)
+        try:
+            ok = np.broadcast_shapes(m, n_batch) == n_batch
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ValueError(f"mask: shape {m} does not broadcast to the regions' {n_batch}")
+
+
 def attraction(x: ArrayLike, goal: ArrayLike, c1: float) -> FloatArray:
     """Eq (17): ``F_attract = -grad U_attract = -C1 (X - X_goal)`` (eq 15)."""
     return -c1 * (as_points(x, "x") - as_points(goal, "goal"))
@@ -189,10 +219,12 @@ class PotentialField:
         ``regions``: one batched :class:`PredictionRegion` ``(..., N)``, a single region, a
         list of single regions, or ``None`` (no obstacles).
         """
-        f = attraction(x, goal, self.c1)
+        xq, g = as_points(x, "x"), as_points(goal, "goal")
         regions = as_region_batch(regions)
+        _check_batch(xq, g, regions, mask)
+        f = attraction(xq, g, self.c1)
         if regions is not None and regions.mean.shape[-2] > 0:
-            f = f + self.repulsions(x, goal, regions, mask).sum(axis=-2)
+            f = f + self.repulsions(xq, g, regions, mask).sum(axis=-2)
         return f
 
     def step(
@@ -205,8 +237,10 @@ class PotentialField:
     ) -> FloatArray:
         """Eq (20)–(21): ``X_{i+1} = X_i + v dt F / |F|``.
 
-        Within ``v dt`` of the goal the robot steps onto it. With ``|F| = 0`` it stays
-        (this counts towards stuck detection in the simulator).
+        Within ``v dt`` of the goal the robot steps onto it (also when it is already there).
+        With ``|F| = 0`` it stays (this counts towards stuck detection in the simulator).
+        Otherwise the step is exactly ``v dt`` long. The result is finite for every finite
+        input; wrong shapes or NaN/inf are a ``ValueError`` naming the argument.
         """
         positive(dt, "dt")
         xq = as_points(x, "x")

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import as_cov, as_points, positive
+from probavoid._checks import as_cov, as_points, positive, positive_int
 from probavoid.prediction import last_velocity, movement_statistics, predict_mean
 
 __all__ = [
@@ -46,10 +46,22 @@ MINOR_AXIS_RATIO = 1e-12
 #: A semi-axis shorter than this (metres) is zero: the region is the point ``mu``.
 POINT_AXIS = 1e-12
 _NEWTON_MAX_ITER = 200
+#: The density's normalisation ``2 pi sigma_x sigma_y sqrt(P)`` below which eq (2) would
+#: overflow to infinity: such a region is treated as degenerate.
+_MIN_NORMALISATION = 1e-300
 
 
 class DegenerateRegionError(ValueError):
     """The density of eq (2) does not exist: a variance is zero or ``|rho| = 1``."""
+
+
+def _batch_shape(names: tuple[str, ...], *shapes: tuple[int, ...]) -> tuple[int, ...]:
+    """The broadcast of the batch shapes, or a ``ValueError`` naming the arguments."""
+    try:
+        return tuple(np.broadcast_shapes(*shapes))
+    except ValueError:
+        listed = ", ".join(f"{n} {sh}" for n, sh in zip(names, shapes, strict=True))
+        raise ValueError(f"{', '.join(names)}: batch shapes do not broadcast ({listed})") from None
 
 
 def pdf(points: ArrayLike, mean: ArrayLike, cov: ArrayLike) -> FloatArray:
@@ -64,15 +76,23 @@ def pdf(points: ArrayLike, mean: ArrayLike, cov: ArrayLike) -> FloatArray:
     mean : (..., 2) ``(mu_x, mu_y)``.
     cov : (..., 2, 2) ``[[sigma_x^2, sigma_xy], [sigma_xy, sigma_y^2]]``.
 
+    Returns
+    -------
+    (...) densities, finite and >= 0 (0 where the point is so far out that ``D``
+    overflows).
+
     Raises
     ------
     DegenerateRegionError
         When any ``sigma_x``, ``sigma_y`` is zero or ``|rho| >= 1``: the density is singular
-        there (all its mass on a segment or a point) and has no finite value to return.
+        there (all its mass on a segment or a point) and has no finite value to return. Also
+        when the normalisation ``2 pi sigma_x sigma_y sqrt(P)`` is below 1e-300, where the
+        density would be infinite in floating point.
     """
     p = as_points(points, "points")
     mu = as_points(mean, "mean")
     c = as_cov(cov)
+    _batch_shape(("points", "mean", "cov"), p.shape[:-1], mu.shape[:-1], c.shape[:-2])
     sx2, sy2, sxy = c[..., 0, 0], c[..., 1, 1], c[..., 0, 1]
     sx, sy = np.sqrt(sx2), np.sqrt(sy2)
     if np.any(sx * sy <= 0):
@@ -83,10 +103,20 @@ def pdf(points: ArrayLike, mean: ArrayLike, cov: ArrayLike) -> FloatArray:
     P = 1.0 - rho**2  # eq (3)
     if np.any(P <= 1e-15):
         raise DegenerateRegionError("pdf: |rho| = 1 (P = 0 in eq 3), the density is singular")
+    norm = 2.0 * np.pi * sx * sy * np.sqrt(P)
+    if np.any(norm < _MIN_NORMALISATION):
+        raise DegenerateRegionError(
+            "pdf: the region is too small for a finite density (2 pi sigma_x sigma_y sqrt(P) "
+            f"< {_MIN_NORMALISATION:g})"
+        )
     X = p[..., 0] - mu[..., 0]  # eq (5)
     Y = p[..., 1] - mu[..., 1]  # eq (6)
-    D = (X**2 / sx2 + Y**2 / sy2 - 2.0 * rho * X * Y / (sx * sy)) / (2.0 * P)  # eq (4)
-    return np.exp(-D) / (2.0 * np.pi * sx * sy * np.sqrt(P))  # eq (2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        D = (X**2 / sx2 + Y**2 / sy2 - 2.0 * rho * X * Y / (sx * sy)) / (2.0 * P)  # eq (4)
+    # NaN here is inf - inf from overflowing squares: the point is astronomically far out
+    # (D > 1e290 whenever a term overflows, since P > 1e-15), so its density is 0.
+    D = np.where(np.isnan(D), np.inf, D)
+    return np.asarray(np.exp(-D) / norm, dtype=np.float64)  # eq (2)
 
 
 def principal_axes(cov: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -137,7 +167,9 @@ def mahalanobis_sq(points: ArrayLike, mean: ArrayLike, cov: ArrayLike) -> FloatA
     """
     p = as_points(points, "points")
     mu = as_points(mean, "mean")
-    lam1, lam2, major = principal_axes(as_cov(cov))
+    c = as_cov(cov)
+    _batch_shape(("points", "mean", "cov"), p.shape[:-1], mu.shape[:-1], c.shape[:-2])
+    lam1, lam2, major = principal_axes(c)
     u, w = _local_frame(p, mu, major)
     tol = POINT_AXIS * (1.0 + np.abs(u) + np.abs(w))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -174,7 +206,9 @@ def nearest_point_on_ellipse(
     k = positive(k, "k", allow_zero=True)
     xq = as_points(x, "x")
     mu = as_points(mean, "mean")
-    lam1, lam2, major = principal_axes(as_cov(cov))
+    c = as_cov(cov)
+    _batch_shape(("x", "mean", "cov"), xq.shape[:-1], mu.shape[:-1], c.shape[:-2])
+    lam1, lam2, major = principal_axes(c)
     shape = np.broadcast_shapes(xq.shape, mu.shape, major.shape)
     xq, mu, major = (np.broadcast_to(v, shape) for v in (xq, mu, major))
     lam1 = np.broadcast_to(lam1, shape[:-1])
@@ -255,7 +289,12 @@ class PredictionRegion:
                 f"cov: batch shape {self.cov.shape[:-2]} does not match mean {self.mean.shape[:-1]}"
             )
         if self.velocity is not None:
-            object.__setattr__(self, "velocity", as_points(self.velocity, "velocity"))
+            vel = as_points(self.velocity, "velocity")
+            if _batch_shape(("velocity", "mean"), vel.shape, self.mean.shape) != self.mean.shape:
+                raise ValueError(
+                    f"velocity: shape {vel.shape} does not broadcast to mean {self.mean.shape}"
+                )
+            object.__setattr__(self, "velocity", np.broadcast_to(vel, self.mean.shape).copy())
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -315,7 +354,17 @@ def predict_region(
     window : n, movements in the statistics (SPEC default 5).
     k : Mahalanobis radius (SPEC default 2).
     horizon : h, steps ahead (default 1, the paper's case).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: a history that is not ``(..., T, 2)`` with ``T >= 1`` or holds
+        NaN/inf, a ``window`` or ``horizon`` that is not a positive integer, a negative or
+        non-finite ``k``.
     """
+    window = positive_int(window, "window")
+    horizon = positive_int(horizon, "horizon")
+    k = positive(k, "k", allow_zero=True)
     _, cov = movement_statistics(history, window)
     mean = predict_mean(history, horizon)
     return PredictionRegion(mean, horizon * cov, k, last_velocity(history))
