@@ -1,0 +1,686 @@
+"""Scenario files: a user's own scene in YAML, TOML or JSON, validated before anything runs.
+
+A file describes the robot's task, the time step and limits, the planner and any number of
+obstacles, each following a motion pattern of the paper suite (SPEC §2.1), a list of
+waypoints, or a recorded track (one position per step)::
+
+    name: crossing            # optional; default: the file's stem
+    dt: 1.0                   # seconds per observation interval
+    robot: {start: [0, 0], goal: [10, 10], radius: 0.3, speed: 0.5}
+    limits: {max_steps: 100}  # or time_s; stuck_time_s, stuck_progress
+    planner: {name: paper, params: {k: 2.0}}
+    obstacles:
+      - {pattern: random, start: [10, 0], heading_deg: 135, speed: 0.5}
+      - {waypoints: [[0, 10], [10, 0]], speed: 0.4, loop: true}
+      - {track: [[5, 5], [5.1, 5], [5.2, 5]], after_end: vanish}
+
+``examples/`` has a commented example and :func:`scenario_schema` (``probavoid scenario
+--schema``) the full JSON schema. Every problem — an unknown key, a wrong type, NaN or
+inf, a negative radius or speed, the goal on the start, an obstacle that starts on the
+robot, an unknown planner or parameter — is a :class:`ScenarioError` whose message is one
+line naming the field path (``obstacles[1].speed``) and the problem.
+
+Random patterns draw from ``numpy.random.default_rng(seed)`` exactly as the paper suite
+does — first the speeds of all pattern obstacles ``(steps, N)``, if any randomises its
+speed, then their heading offsets ``(steps, N)``, if any randomises its heading — so a
+file with the paper's geometry reproduces :func:`probavoid.scenarios.paper_tracks`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError
+
+from probavoid.sim.scenario import ObstacleTracks, Scenario
+
+__all__ = [
+    "MAX_STEPS_LIMIT",
+    "ScenarioError",
+    "ScenarioFile",
+    "ScenarioSpec",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_schema",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Coordinates must lie within this many metres of the origin.
+COORD_LIMIT = 1e6
+#: The longest episode a file may ask for, in steps.
+MAX_STEPS_LIMIT = 100_000
+#: At most this many obstacle samples ``(max_steps + 1) * obstacles`` per episode.
+MAX_SAMPLES = 20_000_000
+#: Scenario files larger than this are refused before parsing.
+MAX_FILE_BYTES = 16 * 2**20
+_DEFAULT_MAX_STEPS = 100
+
+
+class ScenarioError(ValueError):
+    """A scenario file is missing or invalid; the message is one line naming field and problem."""
+
+
+# --- the schema -----------------------------------------------------------------------------
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+Coordinate = Annotated[float, Field(ge=-COORD_LIMIT, le=COORD_LIMIT)]
+Point = Annotated[
+    list[Coordinate], Field(min_length=2, max_length=2, description="[x, y] in metres")
+]
+Radius = Annotated[float, Field(ge=0.0, le=1e3, description="metres")]
+Speed = Annotated[float, Field(ge=0.0, le=1e3, description="m/s")]
+
+
+class RobotSpec(_Model):
+    """The robot's task."""
+
+    start: Point
+    goal: Point
+    radius: Radius = 0.3
+    speed: Annotated[float, Field(gt=0.0, le=1e3, description="m/s; one step is speed * dt")] = 0.5
+    goal_tolerance: Annotated[
+        float,
+        Field(gt=0.0, le=1e3, description="metres; success within this distance of the goal"),
+    ] = 1e-9
+
+
+class LimitsSpec(_Model):
+    """When an episode ends without reaching the goal."""
+
+    max_steps: Annotated[int, Field(ge=1, le=MAX_STEPS_LIMIT, description="time limit, steps")] = (
+        _DEFAULT_MAX_STEPS
+    )
+    time_s: Annotated[
+        float | None,
+        Field(gt=0.0, description="time limit in seconds instead of max_steps: ceil(time_s / dt)"),
+    ] = None
+    stuck_time_s: Annotated[
+        float, Field(gt=0.0, description="seconds without progress that end the episode as stuck")
+    ] = 10.0
+    stuck_progress: Annotated[
+        float, Field(ge=0.0, description="metres the best distance to the goal must improve by")
+    ] = 0.1
+
+
+class PlannerSpec(_Model):
+    """A registered planner (SPEC §3) and its parameters."""
+
+    name: str = "paper"
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
+class PatternObstacle(_Model):
+    """An obstacle moving with a pattern of the paper suite (SPEC §2.1), per step:
+    ``linear`` (constant speed and heading), ``random-speed`` (speed ``U(0, max_speed)``),
+    ``random-heading`` (heading ``heading_deg + U(-spread, spread)``) or ``random`` (both)."""
+
+    pattern: Literal["linear", "random-speed", "random-heading", "random"]
+    start: Point
+    heading_deg: Annotated[float, Field(ge=-3600.0, le=3600.0, description="nominal heading")]
+    speed: Speed = 0.5
+    max_speed: Annotated[
+        float | None,
+        Field(ge=0.0, le=1e3, description="random-speed, random: upper bound; default 2 * speed"),
+    ] = None
+    heading_spread_deg: Annotated[
+        float, Field(ge=0.0, le=180.0, description="random-heading, random: half-width, degrees")
+    ] = 60.0
+    radius: Radius = 0.3
+
+
+class WaypointObstacle(_Model):
+    """An obstacle walking a polyline at constant speed from its first waypoint; at the last
+    it stays (or, with ``loop``, walks back to the first and round again)."""
+
+    waypoints: Annotated[list[Point], Field(min_length=1, max_length=100_000)]
+    speed: Speed = 0.5
+    loop: bool = False
+    radius: Radius = 0.3
+
+
+class TrackObstacle(_Model):
+    """A recorded track: one position per step, from step ``start_step`` on (absent before).
+    After its last position it stays there (``after_end: stay``) or disappears (``vanish``)."""
+
+    track: Annotated[list[Point], Field(min_length=1, max_length=MAX_STEPS_LIMIT + 1)]
+    start_step: Annotated[int, Field(ge=0, le=MAX_STEPS_LIMIT)] = 0
+    after_end: Literal["stay", "vanish"] = "stay"
+    radius: Radius = 0.3
+
+
+_KINDS: dict[str, type[_Model]] = {
+    "pattern": PatternObstacle,
+    "waypoints": WaypointObstacle,
+    "track": TrackObstacle,
+}
+_TAGS = {f"<{k}>": k for k in _KINDS}
+
+
+def _obstacle_kind(value: Any) -> str | None:
+    if isinstance(value, BaseModel):
+        for kind, model in _KINDS.items():
+            if isinstance(value, model):
+                return f"<{kind}>"
+    if isinstance(value, Mapping):
+        for kind in _KINDS:
+            if kind in value:
+                return f"<{kind}>"
+    return None
+
+
+Obstacle = Annotated[
+    Annotated[PatternObstacle, Tag("<pattern>")]
+    | Annotated[WaypointObstacle, Tag("<waypoints>")]
+    | Annotated[TrackObstacle, Tag("<track>")],
+    Discriminator(
+        _obstacle_kind,
+        custom_error_type="obstacle_kind",
+        custom_error_message="expected a mapping with one of the keys pattern, waypoints, track",
+    ),
+]
+
+
+class ScenarioFile(_Model):
+    """A scenario file (YAML, TOML or JSON)."""
+
+    name: str | None = None
+    dt: Annotated[float, Field(gt=0.0, le=3600.0, description="seconds per step")] = 1.0
+    robot: RobotSpec
+    limits: LimitsSpec = Field(default_factory=LimitsSpec)
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    obstacles: Annotated[list[Obstacle], Field(max_length=10_000)] = Field(default_factory=list)
+    discomfort_dist: Annotated[
+        float, Field(ge=0.0, description="clearance (m) under which a step is discomfort")
+    ] = 0.2
+    stop_on_collision: bool = True
+
+
+def scenario_schema() -> dict[str, Any]:
+    """The JSON schema of a scenario file."""
+    return ScenarioFile.model_json_schema()
+
+
+# --- error messages ---------------------------------------------------------------------------
+
+
+def _path(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in _TAGS:
+            continue
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _allowed_keys(loc: tuple[int | str, ...]) -> list[str]:
+    """The keys allowed at the mapping holding ``loc[-1]``."""
+    parent = loc[:-1]
+    model: type[BaseModel] | None = ScenarioFile
+    if parent and parent[-1] in _TAGS:
+        model = _KINDS[_TAGS[str(parent[-1])]]
+    elif parent == ("robot",):
+        model = RobotSpec
+    elif parent == ("limits",):
+        model = LimitsSpec
+    elif parent == ("planner",):
+        model = PlannerSpec
+    elif parent:
+        model = None
+    return list(model.model_fields) if model is not None else []
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+_MESSAGES = {
+    "missing": "required key missing",
+    "float_type": "expected a number",
+    "int_type": "expected an integer",
+    "bool_type": "expected true or false",
+    "string_type": "expected a string",
+    "list_type": "expected a list",
+    "dict_type": "expected a mapping (key: value)",
+    "model_type": "expected a mapping (key: value)",
+    "finite_number": "must be finite",
+    "invalid_key": "keys must be strings",
+}
+
+
+def _message(error: Mapping[str, Any]) -> str:
+    loc = tuple(error.get("loc", ()))
+    kind = error.get("type", "")
+    ctx = error.get("ctx") or {}
+    where = _path(loc) or "scenario"
+    given = f", got {_short(error['input'])}" if "input" in error else ""
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(loc)
+        hint = f" (allowed: {', '.join(allowed)})" if allowed else ""
+        return f"{where}: unknown key{hint}"
+    if kind == "missing":
+        return f"{where}: required key missing"
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<"}.get(kind, "<=")
+        bound = next(iter(ctx.values()), "?")
+        return f"{where}: must be {op} {bound}{given}"
+    if kind in ("too_short", "too_long"):
+        lo = ctx.get("min_length")
+        hi = ctx.get("max_length")
+        if (kind == "too_short" and lo == 2) or (kind == "too_long" and hi == 2):
+            return f"{where}: expected a point [x, y]{given}"
+        if kind == "too_short":
+            return f"{where}: needs at least {lo} item(s){given}"
+        return f"{where}: at most {hi} items allowed (got {ctx.get('actual_length', '?')})"
+    if kind == "literal_error":
+        return f"{where}: must be one of {ctx.get('expected', '?')}{given}"
+    if kind == "obstacle_kind":
+        return f"{where}: expected a mapping with one of the keys pattern, waypoints, track{given}"
+    if kind in _MESSAGES:
+        return f"{where}: {_MESSAGES[kind]}{given}"
+    msg = str(error.get("msg", "invalid value"))
+    return f"{where}: {msg[:1].lower() + msg[1:]}{given}"
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+# --- building the scenario ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A validated scenario file: the :class:`Scenario` and the planner it asks for."""
+
+    scenario: Scenario
+    planner: str
+    params: dict[str, Any] = field(default_factory=dict)
+    source: str = "scenario"
+    model: ScenarioFile | None = field(default=None, repr=False, compare=False)
+
+
+def _first_position(ob: _Model) -> tuple[FloatArray | None, str]:
+    """Where the obstacle is at step 0 (None if absent then) and that field's path."""
+    if isinstance(ob, PatternObstacle):
+        return np.array(ob.start, dtype=np.float64), "start"
+    if isinstance(ob, WaypointObstacle):
+        return np.array(ob.waypoints[0], dtype=np.float64), "waypoints[0]"
+    assert isinstance(ob, TrackObstacle)
+    if ob.start_step > 0:
+        return None, "track[0]"
+    return np.array(ob.track[0], dtype=np.float64), "track[0]"
+
+
+def _check_params(value: Any, where: str) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ScenarioError(f"{where}: must be finite, got {value!r}")
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ScenarioError(f"{where}: keys must be strings, got {_short(k)}")
+            _check_params(v, f"{where}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _check_params(v, f"{where}[{i}]")
+    elif value is not None and not isinstance(value, bool | int | float | str):
+        raise ScenarioError(f"{where}: expected a number, string, list or mapping{_got(value)}")
+
+
+def _got(value: Any) -> str:
+    return f", got {_short(value)}"
+
+
+def _check_planner(spec: PlannerSpec) -> None:
+    from probavoid.planners import available_planners, make_planner, planner_parameters
+
+    known = available_planners()
+    if spec.name not in known:
+        raise ScenarioError(
+            f"planner.name: unknown planner {spec.name!r} (known: {', '.join(known)})"
+        )
+    if spec.name == "human":
+        raise ScenarioError(
+            "planner.name: 'human' replays a recorded pedestrian; a scenario file has none"
+        )
+    _check_params(spec.params, "planner.params")
+    allowed = planner_parameters(spec.name)
+    for key in spec.params:
+        if key not in allowed:
+            raise ScenarioError(
+                f"planner.params.{key}: unknown parameter of planner {spec.name!r} "
+                f"(known: {', '.join(allowed) or 'none'})"
+            )
+    try:
+        make_planner(spec.name, **spec.params)
+    except (TypeError, ValueError) as exc:
+        text = _one_line(str(exc))
+        for key in spec.params:
+            for prefix in (f"{key}: ", f"planner {spec.name!r}: {key}: "):
+                if text.startswith(prefix):
+                    raise ScenarioError(f"planner.params.{key}: {text[len(prefix) :]}") from None
+        raise ScenarioError(f"planner.params: {text}") from None
+
+
+def _max_steps(model: ScenarioFile) -> int:
+    limits = model.limits
+    if limits.time_s is None:
+        return limits.max_steps
+    if "max_steps" in limits.model_fields_set:
+        raise ScenarioError("limits: give max_steps or time_s, not both")
+    steps = math.ceil(limits.time_s / model.dt - 1e-9)
+    if steps > MAX_STEPS_LIMIT:
+        raise ScenarioError(
+            f"limits.time_s: {limits.time_s:g} s at dt {model.dt:g} s is {steps} steps, "
+            f"more than {MAX_STEPS_LIMIT}"
+        )
+    return max(1, steps)
+
+
+def _check(model: ScenarioFile, max_steps: int) -> None:
+    robot = model.robot
+    start, goal = np.array(robot.start), np.array(robot.goal)
+    gap = float(np.hypot(*(goal - start)))
+    if gap <= robot.goal_tolerance:
+        raise ScenarioError(
+            f"robot.goal: equals robot.start (distance {gap:g} m <= goal_tolerance "
+            f"{robot.goal_tolerance:g} m): the episode would be over before it starts"
+        )
+    n = len(model.obstacles)
+    if (max_steps + 1) * n > MAX_SAMPLES:
+        raise ScenarioError(
+            f"limits.max_steps: {max_steps} steps x {n} obstacles is more than "
+            f"{MAX_SAMPLES} samples"
+        )
+    for i, ob in enumerate(model.obstacles):
+        where = f"obstacles[{i}]"
+        if isinstance(ob, PatternObstacle):
+            unused = {"max_speed"} if ob.pattern in ("linear", "random-heading") else set()
+            if ob.pattern in ("linear", "random-speed"):
+                unused.add("heading_spread_deg")
+            given = sorted(unused & ob.model_fields_set)
+            if given:
+                raise ScenarioError(
+                    f"{where}.{given[0]}: has no effect with pattern {ob.pattern!r}"
+                )
+        if isinstance(ob, TrackObstacle) and ob.start_step > max_steps:
+            raise ScenarioError(
+                f"{where}.start_step: {ob.start_step} is after the time limit ({max_steps} steps)"
+            )
+        p0, key = _first_position(ob)
+        if p0 is None:
+            continue
+        d = float(np.hypot(*(p0 - start)))
+        radii = robot.radius + ob.radius
+        if d < radii:
+            raise ScenarioError(
+                f"{where}.{key}: overlaps the robot at the start (centre distance {d:.3g} m "
+                f"< {radii:.3g} m, the sum of the radii)"
+            )
+
+
+def _pattern_tracks(
+    obstacles: list[PatternObstacle], seed: int, steps: int, dt: float
+) -> FloatArray:
+    """(steps + 1, N, 2) positions, drawn as :func:`probavoid.scenarios.paper_tracks` does."""
+    n = len(obstacles)
+    rng = np.random.default_rng(seed)
+    rand_speed = np.array([o.pattern in ("random-speed", "random") for o in obstacles])
+    rand_heading = np.array([o.pattern in ("random-heading", "random") for o in obstacles])
+    speed = np.array([o.speed for o in obstacles])
+    top = np.array([2.0 * o.speed if o.max_speed is None else o.max_speed for o in obstacles])
+    spread = np.array([o.heading_spread_deg for o in obstacles])
+    speeds = np.broadcast_to(speed, (steps, n))
+    if rand_speed.any():
+        speeds = np.where(rand_speed, 0.0 + top * rng.random((steps, n)), speeds)
+    offset = np.zeros((steps, n))
+    if rand_heading.any():
+        offset = np.where(rand_heading, -spread + (2.0 * spread) * rng.random((steps, n)), 0.0)
+    heading = np.deg2rad(np.array([o.heading_deg for o in obstacles]) + offset)
+    moves = (speeds * dt)[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    start = np.array([o.start for o in obstacles], dtype=np.float64)
+    return np.concatenate([start[None], start[None] + np.cumsum(moves, axis=0)], axis=0)
+
+
+def _waypoint_track(ob: WaypointObstacle, steps: int, dt: float) -> FloatArray:
+    """(steps + 1, 2): the position ``speed * t`` metres along the polyline at ``t = i dt``."""
+    pts = np.array(ob.waypoints, dtype=np.float64)
+    if ob.loop and len(pts) > 1:
+        pts = np.concatenate([pts, pts[:1]])
+    seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(cum[-1])
+    if total <= 0.0 or ob.speed == 0.0:
+        return np.broadcast_to(pts[0], (steps + 1, 2)).copy()
+    s = ob.speed * dt * np.arange(steps + 1, dtype=np.float64)
+    s = np.mod(s, total) if ob.loop else np.minimum(s, total)
+    # np.interp per coordinate along the cumulative arc length; zero-length segments are
+    # steps of cum and np.interp takes either side, both the same point.
+    return np.stack([np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])], axis=-1)
+
+
+def _recorded_track(ob: TrackObstacle, steps: int) -> tuple[FloatArray, NDArray[np.bool_]]:
+    pos = np.zeros((steps + 1, 2))
+    present = np.zeros(steps + 1, dtype=bool)
+    track = np.array(ob.track, dtype=np.float64)
+    a = ob.start_step
+    b = min(steps + 1, a + len(track))
+    pos[a:b] = track[: b - a]
+    present[a:b] = True
+    if b < steps + 1 and ob.after_end == "stay":
+        pos[b:] = track[-1]
+        present[b:] = True
+    return pos, present
+
+
+def build_tracks(model: ScenarioFile, seed: int, steps: int) -> ObstacleTracks:
+    """The obstacles' motion of a validated file for ``seed``: ``steps + 1`` samples."""
+    obs = model.obstacles
+    n = len(obs)
+    positions = np.zeros((steps + 1, n, 2))
+    present = np.ones((steps + 1, n), dtype=bool)
+    pattern_idx = [i for i, o in enumerate(obs) if isinstance(o, PatternObstacle)]
+    if pattern_idx:
+        patterns = [o for o in obs if isinstance(o, PatternObstacle)]
+        positions[:, pattern_idx] = _pattern_tracks(patterns, seed, steps, model.dt)
+    for i, o in enumerate(obs):
+        if isinstance(o, WaypointObstacle):
+            positions[:, i] = _waypoint_track(o, steps, model.dt)
+        elif isinstance(o, TrackObstacle):
+            positions[:, i], present[:, i] = _recorded_track(o, steps)
+    radius = np.array([o.radius for o in obs], dtype=np.float64)
+    return ObstacleTracks(positions, present, radius)
+
+
+def parse_scenario(data: Any, source: str = "scenario", name: str | None = None) -> ScenarioSpec:
+    """Validate a scenario given as a mapping (a parsed file) and build it.
+
+    ``name`` is the scenario's name when the data has none (default: ``source``).
+
+    Raises
+    ------
+    ScenarioError
+        One line: ``"<source>: <field path>: <problem>"``.
+    """
+    try:
+        return _parse(data, source, source if name is None else name)
+    except ScenarioError as exc:
+        raise ScenarioError(_one_line(f"{source}: {exc}")) from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: nested too deeply") from None
+
+
+def _parse(data: Any, source: str, default_name: str) -> ScenarioSpec:
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"expected a mapping (key: value) at the top level{_got(data)}")
+    try:
+        model = ScenarioFile.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
+        raise ScenarioError(_message(errors[0]) + more) from None
+    max_steps = _max_steps(model)
+    _check(model, max_steps)
+    _check_planner(model.planner)
+    limits = model.limits
+    robot = model.robot
+    try:
+        scenario = Scenario(
+            name=model.name if model.name is not None else default_name,
+            start=np.array(robot.start, dtype=np.float64),
+            goal=np.array(robot.goal, dtype=np.float64),
+            obstacles=lambda seed: build_tracks(model, seed, max_steps),
+            robot_radius=robot.radius,
+            robot_speed=robot.speed,
+            dt=model.dt,
+            max_steps=max_steps,
+            goal_tolerance=robot.goal_tolerance,
+            stuck_time_s=limits.stuck_time_s,
+            stuck_progress=limits.stuck_progress,
+            discomfort_dist=model.discomfort_dist,
+            stop_on_collision=model.stop_on_collision,
+        )
+    except ValueError as exc:  # the schema's bounds should make this unreachable
+        raise ScenarioError(f"scenario: {exc}") from None
+    return ScenarioSpec(scenario, model.planner.name, dict(model.planner.params), source, model)
+
+
+# --- reading files --------------------------------------------------------------------------------
+
+
+class _UniqueKeyLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """YAML's safe loader, but a key given twice is an error (YAML would keep the last)."""
+
+
+def _construct_mapping(loader: Any, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+    loader.flatten_mapping(node)
+    out: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, "a key must be a string", key_node.start_mark
+            ) from None
+        if key in out:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key {key!r} is given twice", key_node.start_mark
+            )
+        out[key] = loader.construct_object(value_node, deep=deep)
+    return out
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+# YAML 1.1 reads ``1e3`` as text; YAML 1.2 (and every user) reads a number.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+_FORMATS = {".yaml": "yaml", ".yml": "yaml", ".toml": "toml", ".json": "json"}
+
+
+def _yaml_error(exc: yaml.YAMLError) -> str:
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        mark = exc.problem_mark
+        problem = exc.problem or exc.context or "invalid YAML"
+        return f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: {problem}"
+    return f"invalid YAML: {exc}"
+
+
+def parse_text(
+    text: str, fmt: str, source: str = "scenario", name: str | None = None
+) -> ScenarioSpec:
+    """Parse and validate scenario text in ``fmt`` (``"yaml"``, ``"toml"`` or ``"json"``)."""
+    data: Any
+    try:
+        if fmt == "yaml":
+            data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a safe loader
+        elif fmt == "toml":
+            data = tomllib.loads(text)
+        elif fmt == "json":
+            data = json.loads(text, object_pairs_hook=_unique_json_object)
+        else:
+            raise ScenarioError(f"{source}: unknown format {fmt!r} (yaml, toml or json)")
+    except yaml.YAMLError as exc:
+        raise ScenarioError(_one_line(f"{source}: {_yaml_error(exc)}")) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(_one_line(f"{source}: invalid TOML: {exc}")) from None
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(
+            _one_line(f"{source}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}")
+        ) from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: nested too deeply") from None
+    except ValueError as exc:  # duplicate JSON keys, and numbers too large to convert
+        raise ScenarioError(_one_line(f"{source}: {exc}")) from None
+    if data is None:
+        raise ScenarioError(f"{source}: empty scenario file")
+    return parse_scenario(data, source, name)
+
+
+def _unique_json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"key {k!r} is given twice")
+        out[k] = v
+    return out
+
+
+def load_scenario(path: str | os.PathLike[str]) -> ScenarioSpec:
+    """Read and validate a scenario file (``.yaml``/``.yml``, ``.toml`` or ``.json``).
+
+    The scenario's name defaults to the file's stem; run it with
+    ``probavoid.simulate(spec.scenario, spec.planner, seed=S, **spec.params)``.
+
+    Raises
+    ------
+    ScenarioError
+        One line: the file, the field path and the problem.
+    """
+    p = Path(path)
+    label = str(path)
+    fmt = _FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise ScenarioError(
+            f"{label}: unknown scenario format {p.suffix or '(no extension)'!r} "
+            "(use .yaml, .yml, .toml or .json)"
+        )
+    try:
+        if p.is_dir():
+            raise ScenarioError(f"{label}: is a directory, expected a scenario file")
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"{label}: {size} bytes, more than {MAX_FILE_BYTES} allowed")
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{label}: scenario file not found") from None
+    except OSError as exc:
+        raise ScenarioError(f"{label}: cannot be read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{label}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    return parse_text(text, fmt, label, p.stem)
