@@ -1,0 +1,494 @@
+"""Planners outside the simulator: a control loop, and a Gymnasium policy.
+
+Robot software calls a planner once per control cycle with what its perception sees;
+reinforcement-learning code calls a policy with an environment's observation. Both end in
+the same call as the simulator's, ``planner.plan(x, goal, histories, dt)``:
+
+- :class:`Tracker` turns timestamped obstacle observations (ids appear and disappear,
+  frames arrive at uneven intervals) into the position histories a planner expects — one
+  position every planner interval ``dt``, oldest first.
+- :class:`ControlLoopPlanner` wraps any registered planner:
+  ``plan(robot_state, goal, tracker) -> velocity``, cheap enough for a 50 Hz loop.
+- :func:`policy` makes any registered planner a policy of the environments of
+  :mod:`probavoid.envs`: ``policy("paper")(obs) -> action``. The observation layout is
+  defined here (:func:`pack_observation`, :func:`unpack_observation`) so that the
+  environments and the policy share one definition, and the policy sees exactly what the
+  simulator shows a planner.
+
+Nothing here needs Gymnasium.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from probavoid._checks import as_points, positive
+from probavoid.planners.base import EpisodeInfo, Planner, make_planner
+from probavoid.planners.potential import paper_regions
+from probavoid.sim.engine import MAX_HISTORY
+
+__all__ = [
+    "ControlLoopPlanner",
+    "Observation",
+    "PlannerPolicy",
+    "Tracker",
+    "clip_speed",
+    "pack_observation",
+    "policy",
+    "unpack_observation",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Two times closer than this fraction of ``dt`` are the same sample time (resampling a
+#: track observed exactly every ``dt`` returns its observations, bit for bit).
+_TIME_SNAP = 1e-9
+
+
+def clip_speed(velocity: ArrayLike, speed: float, rtol: float = 0.0) -> FloatArray:
+    """``velocity (2,)`` scaled down to length ``speed`` if it is longer than
+    ``speed * (1 + rtol)``."""
+    v = np.array(velocity, dtype=np.float64).reshape(2)
+    norm = float(np.hypot(v[0], v[1]))
+    if norm > speed * (1.0 + rtol):
+        v *= speed / norm
+    return v
+
+
+# --- Tracker -------------------------------------------------------------------------------
+
+
+class Tracker:
+    """Obstacle tracks from timestamped observations, resampled to the planner's interval.
+
+    Each :meth:`update` is one complete perception frame: the time ``t`` (seconds, any
+    origin, increasing) and the position of every obstacle seen then, by id. An obstacle
+    is *visible* while it is in the latest frame (as in the simulator). A track survives
+    frames that miss it for up to ``forget_after`` seconds (a dropout: the history is
+    interpolated across the gap); after a longer absence the id starts a new track.
+
+    :meth:`histories` resamples every visible track at the planner's interval ``dt``:
+    sample times ``t_ref, t_ref - dt, t_ref - 2 dt, ...`` back to the track's first
+    observation (at most ``max_history`` samples), each position interpolated linearly
+    between the two observations around it. ``t_ref`` is the latest frame's time, or a
+    later time ``t`` given to :meth:`histories` (the control cycle's): then the tracks are
+    extrapolated at their last observed velocity — at most ``max_extrapolation`` seconds
+    (default ``dt``), beyond which the positions are held — so the planner predicts from
+    "now", not from the last frame. Observations arriving exactly every ``dt`` come back
+    unchanged.
+
+    Assumptions: positions are in the planner's frame (metres); within a frame all
+    positions are simultaneous; motion between two observations is linear.
+
+    Parameters
+    ----------
+    dt : the planner's observation interval, seconds (e.g. 0.25 for the crowd suite).
+    max_history : samples per history (the simulator hands planners 20).
+    forget_after : seconds an id may be missing before its track is dropped.
+    max_extrapolation : seconds a track may be carried past its last observation.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        max_history: int = MAX_HISTORY,
+        forget_after: float = 1.0,
+        max_extrapolation: float | None = None,
+    ) -> None:
+        self.dt = positive(dt, "dt")
+        if int(max_history) != max_history or max_history < 1:
+            raise ValueError(f"max_history: must be a positive integer, got {max_history!r}")
+        self.max_history = int(max_history)
+        self.forget_after = positive(forget_after, "forget_after", allow_zero=True)
+        self.max_extrapolation = positive(
+            self.dt if max_extrapolation is None else max_extrapolation,
+            "max_extrapolation",
+            allow_zero=True,
+        )
+        self._times: dict[Hashable, list[float]] = {}
+        self._pos: dict[Hashable, list[FloatArray]] = {}
+        self._visible: list[Hashable] = []
+        self._t: float | None = None
+        self._cache: tuple[float, list[Hashable], list[FloatArray]] | None = None
+
+    @property
+    def time(self) -> float | None:
+        """Time of the latest frame (``None`` before the first)."""
+        return self._t
+
+    @property
+    def ids(self) -> list[Hashable]:
+        """Ids in the latest frame, in the order they were first tracked."""
+        return list(self._visible)
+
+    def reset(self) -> None:
+        """Forget every track."""
+        self._times.clear()
+        self._pos.clear()
+        self._visible = []
+        self._t = None
+        self._cache = None
+
+    def update(
+        self, t: float, observations: Mapping[Hashable, ArrayLike] | Iterable[tuple[Hashable, Any]]
+    ) -> None:
+        """Add the frame seen at time ``t``: ``{id: (x, y)}`` (or ``(id, (x, y))`` pairs)."""
+        t = float(t)
+        if not np.isfinite(t):
+            raise ValueError(f"t: must be finite, got {t!r}")
+        if self._t is not None and t <= self._t:
+            raise ValueError(f"t: frames must arrive in time order, got {t} after {self._t}")
+        items = observations.items() if isinstance(observations, Mapping) else observations
+        frame: dict[Hashable, FloatArray] = {}
+        for oid, p in items:
+            q = np.asarray(p, dtype=np.float64)
+            if q.shape != (2,) or not np.all(np.isfinite(q)):
+                raise ValueError(f"observations[{oid!r}]: expected a finite (x, y), got {p!r}")
+            if oid in frame:
+                raise ValueError(f"observations: id {oid!r} appears twice in one frame")
+            frame[oid] = q.copy()
+        horizon = (self.max_history + 1) * self.dt + self.forget_after
+        for oid in list(self._times):
+            if t - self._times[oid][-1] > self.forget_after + _TIME_SNAP * self.dt:
+                del self._times[oid], self._pos[oid]  # gone: a later sighting is a new track
+        for oid, q in frame.items():
+            times = self._times.setdefault(oid, [])
+            pos = self._pos.setdefault(oid, [])
+            times.append(t)
+            pos.append(q)
+            # Keep what the longest history can reach, plus one observation before it.
+            drop = 0
+            while drop + 1 < len(times) and t - times[drop + 1] >= horizon:
+                drop += 1
+            if drop:
+                del times[:drop], pos[:drop]
+        self._visible = [oid for oid in self._times if oid in frame]
+        self._t = t
+        self._cache = None
+
+    def histories(self, t: float | None = None) -> list[FloatArray]:
+        """The visible obstacles' histories ``(T_i, 2)``, oldest first, ``dt`` apart,
+        ending at ``t`` (default: the latest frame); in the order of :attr:`ids`."""
+        return self.snapshot(t)[1]
+
+    def snapshot(self, t: float | None = None) -> tuple[list[Hashable], list[FloatArray]]:
+        """``(ids, histories)`` — see :meth:`histories`."""
+        if self._t is None:
+            return [], []
+        t_ref = self._t if t is None else float(t)
+        if t_ref < self._t - _TIME_SNAP * self.dt:
+            raise ValueError(f"t: {t_ref} is before the latest frame at {self._t}")
+        t_ref = max(t_ref, self._t)
+        if self._cache is not None and self._cache[0] == t_ref:
+            return list(self._cache[1]), list(self._cache[2])
+        ids = list(self._visible)
+        hists = [self._resample(oid, t_ref) for oid in ids]
+        self._cache = (t_ref, ids, hists)
+        return list(ids), list(hists)
+
+    def _resample(self, oid: Hashable, t_ref: float) -> FloatArray:
+        times = np.array(self._times[oid])
+        pos = np.array(self._pos[oid])
+        span = t_ref - times[0]
+        n = min(self.max_history, int(np.floor(span / self.dt + _TIME_SNAP)) + 1)
+        s = t_ref - self.dt * np.arange(n - 1, -1, -1, dtype=np.float64)
+        # Snap sample times onto observation times they (nearly) coincide with.
+        idx = np.searchsorted(times, s)
+        last = len(times) - 1
+        for cand in (np.clip(idx - 1, 0, last), np.clip(idx, 0, last)):
+            close = np.abs(times[cand] - s) <= _TIME_SNAP * self.dt
+            s = np.where(close, times[cand], s)
+        s = np.maximum(s, times[0])
+        out = np.empty((n, 2))
+        last_t = times[-1]
+        inside = s <= last_t
+        out[inside, 0] = np.interp(s[inside], times, pos[:, 0])
+        out[inside, 1] = np.interp(s[inside], times, pos[:, 1])
+        if np.any(~inside):
+            if len(times) >= 2 and times[-1] > times[-2]:
+                vel = (pos[-1] - pos[-2]) / (times[-1] - times[-2])
+            else:
+                vel = np.zeros(2)
+            ahead = np.minimum(s[~inside] - last_t, self.max_extrapolation)
+            out[~inside] = pos[-1] + ahead[:, None] * vel
+        return out
+
+
+# --- ControlLoopPlanner --------------------------------------------------------------------
+
+#: Planners that estimate the robot's velocity from their previous call (their last
+#: position / ``dt``); a control loop calls them far more often than once per ``dt``.
+_ROBOT_MEMORY = ("orca", "social-force")
+
+
+class ControlLoopPlanner:
+    """A registered planner for a control loop: ``plan(robot_state, goal, tracker) -> velocity``.
+
+    Every call asks the planner for its next position one planner interval ``dt`` ahead,
+    from the tracker's histories (resampled at ``dt``), and returns the velocity towards it
+    (m/s, ``(2,)``, at most ``speed``). Call it every cycle — at 50 Hz with ``dt = 0.25``
+    the robot re-plans 12.5 times per planner step and follows the latest direction.
+
+    Planners that keep state between calls assume one call per ``dt``. The peers that
+    remember the robot's last position to estimate its velocity (``orca``,
+    ``social-force``) are given the true one instead: ``robot_state`` may carry it
+    (``(px, py, vx, vy)``), else it is estimated from the positions of the calls at least
+    ``dt`` apart. Other stateful planners should be called once per ``dt``.
+
+    Parameters
+    ----------
+    planner : a registered name (:func:`probavoid.available_planners`) or an instance.
+    dt : the planner's interval, seconds; the tracker must resample at it.
+    speed : the robot's speed, m/s.
+    robot_radius, obstacle_radius : metres, for planners that use sizes.
+    params : planner parameters when ``planner`` is a name.
+    """
+
+    def __init__(
+        self,
+        planner: str | Planner = "paper",
+        *,
+        dt: float,
+        speed: float,
+        robot_radius: float = 0.3,
+        obstacle_radius: float = 0.3,
+        **params: Any,
+    ) -> None:
+        if isinstance(planner, str):
+            self.planner = make_planner(planner, **params)
+        else:
+            if params:
+                raise ValueError("params: only allowed when planner is given by name")
+            self.planner = planner
+        self.info = EpisodeInfo(
+            dt=positive(dt, "dt"),
+            speed=positive(speed, "speed"),
+            robot_radius=positive(robot_radius, "robot_radius", allow_zero=True),
+            obstacle_radius=positive(obstacle_radius, "obstacle_radius", allow_zero=True),
+        )
+        self.planner.reset(self.info)
+        self._needs_velocity = self.planner.name in _ROBOT_MEMORY
+        self._anchor: tuple[float, FloatArray] | None = None
+        self._last_velocity = np.zeros(2)
+
+    def reset(self) -> None:
+        """Start a new run (the planner forgets its memory)."""
+        self.planner.reset(self.info)
+        self._anchor = None
+        self._last_velocity = np.zeros(2)
+
+    def plan(
+        self, robot_state: ArrayLike, goal: ArrayLike, tracker: Tracker, t: float | None = None
+    ) -> FloatArray:
+        """The velocity command ``(2,)`` m/s.
+
+        Parameters
+        ----------
+        robot_state : ``(2,)`` position or ``(4,)`` position and velocity, metres, m/s.
+        goal : ``(2,)`` metres.
+        tracker : the obstacles, resampled at ``dt`` (``tracker.dt`` must equal ``dt``).
+        t : the cycle's time on the tracker's clock; the histories are carried forward to
+            it (default: the latest frame's time).
+        """
+        state = as_points(robot_state, "robot_state")
+        if state.shape not in ((2,), (4,)):
+            raise ValueError(f"robot_state: expected (2,) or (4,), got {state.shape}")
+        if abs(tracker.dt - self.info.dt) > _TIME_SNAP * self.info.dt:
+            raise ValueError(
+                f"tracker: resamples at dt = {tracker.dt}, the planner's is {self.info.dt}"
+            )
+        x = state[:2]
+        g = as_points(goal, "goal")
+        dt = self.info.dt
+        histories = tracker.histories(t)
+        if self._needs_velocity:
+            self.planner.reset(self.info)
+            v = state[2:] if state.shape == (4,) else self._estimate_velocity(x, t, tracker)
+            self.planner.plan(x - v * dt, g, histories, dt)  # seeds its last position
+        x_next = np.asarray(self.planner.plan(x, g, histories, dt), dtype=np.float64)
+        velocity = clip_speed((x_next - x) / dt, self.info.speed)
+        self._last_velocity = velocity
+        return velocity
+
+    def _estimate_velocity(self, x: FloatArray, t: float | None, tracker: Tracker) -> FloatArray:
+        now = t if t is not None else tracker.time
+        if now is None:
+            return self._last_velocity
+        if self._anchor is None:
+            self._anchor = (float(now), x.copy())
+            return self._last_velocity
+        t0, x0 = self._anchor
+        if now - t0 >= self.info.dt:
+            v = (x - x0) / (now - t0)
+            self._anchor = (float(now), x.copy())
+            self._last_velocity = v
+            return v
+        return self._last_velocity
+
+
+# --- the environments' observation, and a planner as a policy ------------------------------
+
+#: Entries of ``obs["episode"]``.
+EPISODE_FIELDS = ("time_s", "dt_s", "robot_speed", "robot_radius", "obstacle_radius")
+
+
+@dataclass(frozen=True)
+class Observation:
+    """An environment observation read back (:func:`unpack_observation`).
+
+    Attributes
+    ----------
+    x, velocity, goal : (2,) robot position (m), velocity (m/s), goal (m).
+    histories : the present obstacles' histories ``(T_i, 2)``, oldest first.
+    info : the episode's constants as an :class:`EpisodeInfo` (dt, speed, radii).
+    time_s : time since the episode started, seconds.
+    """
+
+    x: FloatArray
+    velocity: FloatArray
+    goal: FloatArray
+    histories: list[FloatArray]
+    info: EpisodeInfo
+    time_s: float
+
+
+def pack_observation(
+    x: ArrayLike,
+    velocity: ArrayLike,
+    goal: ArrayLike,
+    histories: list[FloatArray],
+    radii: ArrayLike,
+    episode: ArrayLike,
+    *,
+    max_obstacles: int,
+    history: int = MAX_HISTORY,
+    window: int = 5,
+    k: float = 2.0,
+) -> dict[str, NDArray[Any]]:
+    """The observation of :mod:`probavoid.envs` (every array new, float64 / int8).
+
+    ======================  ==========  ====================================================
+    key                     shape       content
+    ======================  ==========  ====================================================
+    ``robot``               (4,)        ``px, py`` (m), ``vx, vy`` (m/s, last step's)
+    ``goal``                (2,)        m
+    ``episode``             (5,)        ``time_s, dt_s, robot_speed, robot_radius,
+                                        obstacle_radius`` (the episode's constants)
+    ``obstacle_mask``       (M,)        1 where a slot holds a present obstacle
+    ``obstacle_history``    (M, H, 2)   its positions, oldest first, the latest at ``H-1``
+    ``history_mask``        (M, H)      1 where ``obstacle_history`` holds a position
+    ``obstacle_radius``     (M,)        m
+    ``region_mean``         (M, 2)      the paper's prediction region (eq 1–14) of the next
+    ``region_cov``          (M, 2, 2)   position: mean (m) and covariance (m²)
+    ======================  ==========  ====================================================
+
+    ``M = max_obstacles``, ``H = history``. Slots hold the present obstacles in their
+    scenario order; with more than ``M`` present, the ``M`` nearest the robot. Empty slots
+    and positions are zero.
+    """
+    M, H = int(max_obstacles), int(history)
+    xq = as_points(x, "x")
+    rad = np.asarray(radii, dtype=np.float64).reshape(-1)
+    if len(histories) > M:
+        last = np.stack([h[-1] for h in histories])
+        nearest = np.sort(np.argsort(np.linalg.norm(last - xq, axis=-1), kind="stable")[:M])
+        histories = [histories[i] for i in nearest]
+        rad = rad[nearest]
+    hist = np.zeros((M, H, 2))
+    hmask = np.zeros((M, H), dtype=np.int8)
+    omask = np.zeros(M, dtype=np.int8)
+    radius = np.zeros(M)
+    mean = np.zeros((M, 2))
+    cov = np.zeros((M, 2, 2))
+    n = len(histories)
+    for j, h in enumerate(histories):
+        tail = np.asarray(h, dtype=np.float64)[-H:]
+        hist[j, H - len(tail) :] = tail
+        hmask[j, H - len(tail) :] = 1
+    if n:
+        omask[:n] = 1
+        radius[:n] = rad
+        reg = paper_regions([np.asarray(h)[-H:] for h in histories], window, k)
+        assert reg is not None
+        mean[:n], cov[:n] = reg.mean, reg.cov
+    return {
+        "robot": np.concatenate([xq, np.asarray(velocity, dtype=np.float64).reshape(2)]),
+        "goal": as_points(goal, "goal").copy(),
+        "episode": np.array(episode, dtype=np.float64).reshape(len(EPISODE_FIELDS)),
+        "obstacle_mask": omask,
+        "obstacle_history": hist,
+        "history_mask": hmask,
+        "obstacle_radius": radius,
+        "region_mean": mean,
+        "region_cov": cov,
+    }
+
+
+def unpack_observation(obs: Mapping[str, ArrayLike]) -> Observation:
+    """What a planner needs from an observation of :func:`pack_observation`."""
+    robot = np.asarray(obs["robot"], dtype=np.float64)
+    ep = np.asarray(obs["episode"], dtype=np.float64)
+    hist = np.asarray(obs["obstacle_history"], dtype=np.float64)
+    hmask = np.asarray(obs["history_mask"]).astype(bool)
+    omask = np.asarray(obs["obstacle_mask"]).astype(bool)
+    histories = [hist[j][hmask[j]] for j in np.flatnonzero(omask)]
+    t, dt, speed, r_robot, r_obs = (float(v) for v in ep)
+    info = EpisodeInfo(dt=dt, speed=speed, robot_radius=r_robot, obstacle_radius=r_obs)
+    return Observation(
+        robot[:2].copy(), robot[2:4].copy(), np.asarray(obs["goal"], dtype=np.float64).copy(),
+        histories, info, t,
+    )
+
+
+class _EpisodeSource(Protocol):
+    @property
+    def episode_info(self) -> EpisodeInfo | None: ...
+
+
+class PlannerPolicy:
+    """A planner as a policy of :mod:`probavoid.envs`: ``policy(obs) -> action``.
+
+    The action is the velocity that takes the robot to the planner's next position in one
+    interval, ``(x_next - x) / dt`` (float64, ``(2,)``). The planner is reset whenever an
+    observation's time is 0 (a new episode), with the episode's constants from the
+    observation — or, when ``env`` is given, from ``env.unwrapped.episode_info``, which
+    also carries a recorded reference path (what ``human`` replays).
+    """
+
+    def __init__(self, planner: Planner, env: Any = None) -> None:
+        self.planner = planner
+        self.env = env
+        self._started = False
+
+    def __call__(self, obs: Mapping[str, ArrayLike]) -> FloatArray:
+        o = unpack_observation(obs)
+        if o.time_s == 0.0 or not self._started:
+            info = o.info
+            if self.env is not None:
+                source: _EpisodeSource = getattr(self.env, "unwrapped", self.env)
+                if source.episode_info is not None:
+                    info = source.episode_info
+            self.planner.reset(info)
+            self._started = True
+        dt = self.planner.info.dt
+        x_next = np.asarray(self.planner.plan(o.x, o.goal, o.histories, dt), dtype=np.float64)
+        return np.asarray((x_next - o.x) / dt, dtype=np.float64)
+
+
+def policy(planner: str | Planner = "paper", *, env: Any = None, **params: Any) -> PlannerPolicy:
+    """Any registered planner as a policy: ``probavoid.policy("paper")(obs) -> action``.
+
+    ``params`` go to :func:`~probavoid.planners.make_planner`; ``env`` (optional) supplies
+    the episode's constants and reference path at each reset (see :class:`PlannerPolicy`).
+    """
+    if isinstance(planner, str):
+        return PlannerPolicy(make_planner(planner, **params), env)
+    if params:
+        raise ValueError("params: only allowed when planner is given by name")
+    return PlannerPolicy(planner, env)
+
