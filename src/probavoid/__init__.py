@@ -6,6 +6,7 @@ normal prediction region from the obstacle's recent movements (eq 2–14) and Kh
 potential field (eq 15–21). Equation numbers are the paper's.
 """
 
+from probavoid.control import ControlLoopPlanner, Tracker, policy
 from probavoid.field import PotentialField
 from probavoid.planners import EpisodeInfo, Planner, available_planners, make_planner
 from probavoid.prediction import last_velocity, movement_statistics, predict_mean
@@ -17,6 +18,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "PATTERNS",
+    "ControlLoopPlanner",
     "EpisodeInfo",
     "EpisodeResult",
     "ObstacleTracks",
@@ -24,6 +26,7 @@ __all__ = [
     "PotentialField",
     "PredictionRegion",
     "Scenario",
+    "Tracker",
     "available_planners",
     "last_velocity",
     "make_planner",
@@ -31,6 +34,7 @@ __all__ = [
     "nearest_point_on_ellipse",
     "paper_scenario",
     "pdf",
+    "policy",
     "predict_mean",
     "predict_region",
     "simulate",
