@@ -6,31 +6,88 @@ names the field and the problem — no traceback.
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
+import typer.core
 from rich.console import Console
 from rich.table import Table
 
+out = Console()
+err = Console(stderr=True)
+
+
+def _click_exceptions(name: str) -> tuple[type[BaseException], ...]:
+    """The exception class ``name`` of click and of the copy of click that typer may vendor."""
+    found = []
+    for module in ("click.exceptions", "typer._click.exceptions"):
+        try:
+            cls = getattr(importlib.import_module(module), name, None)
+        except ImportError:
+            continue
+        if isinstance(cls, type) and issubclass(cls, BaseException):
+            found.append(cls)
+    return tuple(dict.fromkeys(found))
+
+
+_NO_ARGS = _click_exceptions("NoArgsIsHelpError")
+_CLICK_ERRORS = _click_exceptions("ClickException")
+_ABORT = _click_exceptions("Abort")
+
+
+class _OneLineErrors(typer.core.TyperGroup):
+    """Click's usage errors (a bad option value, an unknown option or command) as one line
+    ``error: ...`` with exit code 2, like every other wrong input — not a usage box."""
+
+    def main(
+        self,
+        args: Any = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        windows_expand_args: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, windows_expand_args, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, False, windows_expand_args, **extra)
+        except _NO_ARGS as exc:
+            exc.show()  # type: ignore[attr-defined]
+            sys.exit(exc.exit_code)  # type: ignore[attr-defined]
+        except _CLICK_ERRORS as exc:
+            message = _one_line(exc.format_message())  # type: ignore[attr-defined]
+            err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
+            sys.exit(exc.exit_code)  # type: ignore[attr-defined]
+        except _ABORT:
+            err.print("aborted", markup=False, highlight=False)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
 app = typer.Typer(
+    cls=_OneLineErrors,
     add_completion=False,
     no_args_is_help=True,
     help="Moving-obstacle avoidance with probabilistic prediction regions (Ishihara & Hashimoto).",
 )
-out = Console()
-err = Console(stderr=True)
 
 
 class UsageError(ValueError):
     """A bad command-line value."""
 
 
-def _fail(message: str) -> None:
-    err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
+def _one_line(message: str) -> str:
+    return " ".join(message.split())
+
+
+def _fail(message: str) -> NoReturn:
+    err.print(f"error: {_one_line(message)}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code=2)
 
 
@@ -113,22 +170,49 @@ def paper(
 
 @app.command()
 def run(
-    pattern: Annotated[str, typer.Option(help="Paper-suite pattern.")] = "linear",
-    planner: Annotated[str, typer.Option(help="Planner name.")] = "paper",
+    pattern: Annotated[
+        str | None, typer.Option(help="Paper-suite pattern (default linear).")
+    ] = None,
+    scenario_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--scenario", help="Scenario file (.yaml, .toml, .json) instead of a pattern."
+        ),
+    ] = None,
+    planner: Annotated[
+        str | None, typer.Option(help="Planner name (default: the scenario's, else paper).")
+    ] = None,
     seed: Annotated[int, typer.Option(help="Episode seed.")] = 0,
     param: Annotated[
         list[str] | None, typer.Option("--param", help="Planner parameter NAME=VALUE.")
     ] = None,
     plot: Annotated[Path | None, typer.Option(help="Write the trajectory plot (PNG).")] = None,
     gif: Annotated[Path | None, typer.Option(help="Write an animation (GIF).")] = None,
+    html: Annotated[
+        Path | None,
+        typer.Option(help="Write a self-contained HTML page that plays the episode."),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Run one episode and report its metrics."""
+    """Run one episode (a paper pattern or a scenario file) and report its metrics."""
     import probavoid as pa
 
     try:
         params = parse_params(param)
-        scenario = pa.paper_scenario(pattern)
+        if scenario_file is not None:
+            from probavoid.scenarios.file import load_scenario
+
+            if pattern is not None:
+                raise UsageError("--pattern: not with --scenario (the file has the obstacles)")
+            spec = load_scenario(scenario_file)
+            scenario = spec.scenario
+            if planner is None or planner == spec.planner:
+                planner, params = spec.planner, {**spec.params, **params}
+        else:
+            scenario = pa.paper_scenario("linear" if pattern is None else pattern)
+        planner = "paper" if planner is None else planner
+        if seed < 0:
+            raise UsageError(f"--seed: must be >= 0, got {seed}")
         result = pa.simulate(scenario, planner, seed=seed, **params)
     except ValueError as exc:
         _fail(str(exc))
@@ -142,11 +226,48 @@ def run(
                 plotting.animate_episode(result, gif)
         except OSError as exc:
             _fail(f"--plot/--gif: {exc}")
+    if html is not None:
+        from probavoid.envs.render import write_episode_html
+
+        try:
+            write_episode_html(result, html, goal=scenario.goal)
+        except OSError as exc:
+            _fail(f"--html: {exc}")
     metrics = result.metrics()
     if as_json:
         _print_json(metrics)
     else:
-        out.print(_metrics_table(f"{planner} on {pattern}, seed {seed}", metrics))
+        out.print(_metrics_table(f"{planner} on {scenario.name}, seed {seed}", metrics))
+
+
+@app.command(name="scenario")
+def scenario_command(
+    file: Annotated[Path | None, typer.Argument(help="A scenario file to check.")] = None,
+    schema: Annotated[
+        bool, typer.Option("--schema", help="Print the JSON schema of scenario files.")
+    ] = False,
+) -> None:
+    """Scenario files: print their JSON schema, or check one (see examples/)."""
+    from probavoid.scenarios.file import load_scenario, scenario_schema
+
+    if schema:
+        if file is not None:
+            _fail("--schema: takes no FILE")
+        sys.stdout.write(json.dumps(scenario_schema(), indent=2) + "\n")
+        return
+    if file is None:
+        _fail("scenario: give a FILE to check, or --schema")
+    try:
+        spec = load_scenario(file)
+    except ValueError as exc:
+        _fail(str(exc))
+    sc = spec.scenario
+    n = sc.obstacles(0).n_obstacles
+    out.print(
+        f"{file}: ok - {sc.name!r}, {n} obstacle(s), planner {spec.planner}, "
+        f"dt {sc.dt:g} s, {sc.max_steps} steps",
+        markup=False, highlight=False, soft_wrap=True,
+    )
 
 
 @app.command()
@@ -222,23 +343,42 @@ def bench(
         list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
     ] = None,
     out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Write per-episode tables and plots here.")
+        Path | None,
+        typer.Option(
+            "--out",
+            help="Write per-episode tables and plots here; every finished episode is "
+            "committed to SUITE_episodes.jsonl as it finishes.",
+        ),
     ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(help="Continue an interrupted run in --out: skip its finished episodes."),
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Run planners over a benchmark suite and report the per-planner table."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     from probavoid import bench as B
+    from probavoid import results as R
 
+    store: R.ResultStore | None = None
     try:
         names = _split_planners(planners)
         params = _planner_params(param, names)
         if humans < 1:
             raise UsageError(f"--humans: must be >= 1, got {humans}")
+        if resume and out_dir is None:
+            raise UsageError("--resume: needs --out DIR (the run to continue)")
         specs = B.suite_episodes(suite, episodes, first_seed, pattern, data, humans)
         probe = "straight" not in names
         run_names = names + (["straight"] if probe else [])
+        for p in run_names:
+            make_planner_checked(p, params.get(p, {}))
+        total = len(specs) * len(run_names)
+        if out_dir is not None:
+            store = R.ResultStore(out_dir / f"{suite}_episodes.jsonl", resume=resume)
+            total = R.pending_bench(specs, run_names, params, store)
         with Progress(
             "[progress.description]{task.description}",
             BarColumn(),
@@ -247,12 +387,20 @@ def bench(
             console=err,
             transient=True,
         ) as progress:
-            task = progress.add_task(f"{suite}", total=len(specs) * len(run_names))
-            df = B.run_bench(
-                specs, run_names, params, on_episode=lambda row: progress.advance(task)
-            )
+            task = progress.add_task(f"{suite}", total=total)
+            if store is None:
+                df = B.run_bench(
+                    specs, run_names, params, on_episode=lambda row: progress.advance(task)
+                )
+            else:
+                df = R.resumable_bench(
+                    specs, run_names, params, store, lambda row: progress.advance(task)
+                )
     except ValueError as exc:
         _fail(str(exc))
+    finally:
+        if store is not None:
+            store.close()
     reference = "human" if "human" in names else "straight"
     summary_all = B.summarize(df, reference=reference)
     result: dict[str, Any] = {
@@ -301,13 +449,28 @@ def bench(
     out.print(table)
 
 
+def make_planner_checked(name: str, params: dict[str, Any]) -> None:
+    """Fail fast (before any file is touched) on a bad planner name or parameter."""
+    from probavoid.planners import make_planner
+
+    make_planner(name, **params)
+
+
+def _write_tables(df: Any, out_dir: Path, stem: str) -> None:
+    """Parquet and CSV of ``df``, each written to a temporary file and renamed into place."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for ext, write in (("parquet", df.to_parquet), ("csv", df.to_csv)):
+        final = out_dir / f"{stem}.{ext}"
+        tmp = final.with_name(f".{final.name}.tmp")
+        write(tmp, index=False)
+        tmp.replace(final)
+
+
 def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: list[str]) -> None:
     from probavoid import bench as B
     from probavoid import plot as plotting
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    df.to_parquet(out_dir / f"{suite}_episodes.parquet", index=False)
-    df.to_csv(out_dir / f"{suite}_episodes.csv", index=False)
+    _write_tables(df, out_dir, f"{suite}_episodes")
     plotting.save(
         plotting.plot_outcomes(df, title=f"{suite} suite"), out_dir / f"{suite}_outcomes.png"
     )
@@ -340,17 +503,37 @@ def sweep(
     scheduler: Annotated[
         str | None, typer.Option(help="Address of an existing dask scheduler.")
     ] = None,
-    out_dir: Annotated[Path | None, typer.Option("--out", help="Write the rows here.")] = None,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            help="Write the rows here; finished episodes are committed to "
+            "sweep_episodes.jsonl as they finish.",
+        ),
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(help="Continue an interrupted sweep in --out: skip its finished episodes."),
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """A grid of planner parameters x a suite's episodes, run on dask.distributed."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
+    from probavoid import results as R
     from probavoid import sweep as S
 
+    store: R.ResultStore | None = None
     try:
         g = S.parse_grid(grid or [])
         n_points = len(S.grid_points(g))
+        if resume and out_dir is None:
+            raise UsageError("--resume: needs --out DIR (the sweep to continue)")
+        if out_dir is not None:
+            for point in S.grid_points(g):
+                make_planner_checked(planner, point)
+            S.suite_episodes(suite, episodes, first_seed, pattern, data, humans)  # validates
+            store = R.ResultStore(out_dir / "sweep_episodes.jsonl", resume=resume)
         with Progress(
             "[progress.description]{task.description}",
             BarColumn(),
@@ -360,26 +543,44 @@ def sweep(
             transient=True,
         ) as progress:
             task = progress.add_task(f"sweep {planner} on {suite}", total=None)
-            df = S.run_sweep(
-                suite,
-                planner,
-                g,
-                episodes,
-                first_seed,
-                pattern,
-                data,
-                humans,
-                workers=workers,
-                scheduler=scheduler,
-                on_task=lambda: progress.advance(task),
-            )
+            if store is None:
+                df = S.run_sweep(
+                    suite,
+                    planner,
+                    g,
+                    episodes,
+                    first_seed,
+                    pattern,
+                    data,
+                    humans,
+                    workers=workers,
+                    scheduler=scheduler,
+                    on_task=lambda: progress.advance(task),
+                )
+            else:
+                df = R.resumable_sweep(
+                    suite,
+                    planner,
+                    g,
+                    store,
+                    episodes,
+                    first_seed,
+                    pattern,
+                    data,
+                    humans,
+                    workers=workers,
+                    scheduler=scheduler,
+                    chunk=10,  # a killed sweep loses at most one small task per worker
+                    on_task=lambda: progress.advance(task),
+                )
         rows = S.sweep_table(df, g)
     except ValueError as exc:
         _fail(str(exc))
+    finally:
+        if store is not None:
+            store.close()
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        df.to_parquet(out_dir / "sweep_episodes.parquet", index=False)
-        df.to_csv(out_dir / "sweep_episodes.csv", index=False)
+        _write_tables(df, out_dir, "sweep_episodes")
     if as_json:
         _print_json({"suite": suite, "planner": planner, "rows": rows})
         return

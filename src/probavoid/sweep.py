@@ -70,9 +70,12 @@ def _task(
     pattern: str | None,
     data: list[str] | None,
     humans: int,
+    done: frozenset[tuple[str, int]] = frozenset(),
 ) -> list[dict[str, Any]]:
     specs = suite_episodes(suite, n, first_seed, pattern, data, humans)
-    rows = run_bench(specs, [planner], {planner: params}).to_dict("records")
+    rows = run_bench(
+        specs, [planner], {planner: params}, skip=lambda s, p: (s.group, s.seed) in done
+    ).to_dict("records")
     for row in rows:
         row.update({f"param.{k}": v for k, v in params.items()})
     return rows
@@ -95,8 +98,15 @@ def run_sweep(
     scheduler: str | None = None,
     chunk: int = 50,
     on_task: Callable[[], None] | None = None,
+    on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+    done: Callable[[dict[str, Any], str, int], bool] | None = None,
 ) -> pd.DataFrame:
-    """Every grid point on the suite's episodes, on dask.distributed; one row per episode."""
+    """Every grid point on the suite's episodes, on dask.distributed; one row per episode.
+
+    ``on_rows`` receives the rows of each finished task as it finishes; ``done(point, group,
+    seed)`` marks episodes to skip (not run, not in the result). Together they make a run
+    resumable (:func:`probavoid.results.resumable_sweep`).
+    """
     from dask.distributed import Client, LocalCluster, as_completed
 
     points = grid_points(grid)
@@ -107,7 +117,15 @@ def run_sweep(
     specs = suite_episodes(suite, episodes, first_seed, pattern, data, humans)  # validates
     data_list = [str(d) for d in data] if data else None
     n = max(Counter(s.group for s in specs).values())  # seeds (or pedestrians) per group
-    jobs = [(p, s, c) for p in points for s, c in _chunks(first_seed, n, chunk)]
+    jobs: list[tuple[dict[str, Any], int, int, frozenset[tuple[str, int]]]] = []
+    for p in points:
+        for s, c in _chunks(first_seed, n, chunk):
+            episodes_of_job = [(e.group, e.seed) for e in specs if s <= e.seed < s + c]
+            skip = frozenset(e for e in episodes_of_job if done is not None and done(p, *e))
+            if len(skip) < len(episodes_of_job):
+                jobs.append((p, s, c, skip))
+    if not jobs:
+        return pd.DataFrame()
 
     cluster = None
     if scheduler is None:
@@ -119,12 +137,17 @@ def run_sweep(
         client = Client(scheduler)
     try:
         futures = [
-            client.submit(_task, suite, planner, p, s, c, pattern, data_list, humans, pure=False)
-            for p, s, c in jobs
+            client.submit(
+                _task, suite, planner, p, s, c, pattern, data_list, humans, skip, pure=False
+            )
+            for p, s, c, skip in jobs
         ]
         rows: list[dict[str, Any]] = []
         for fut in as_completed(futures):
-            rows.extend(fut.result())
+            task_rows = fut.result()
+            rows.extend(task_rows)
+            if on_rows is not None:
+                on_rows(task_rows)
             if on_task is not None:
                 on_task()
     finally:
