@@ -339,8 +339,12 @@ class NavigationEnv(gym.Env[Obs, FloatArray]):
         present = ep.tracks.present[: ep.steps + 1]
         view = np.concatenate([result.robot, ep.scenario.goal[None],
                                ep.tracks.positions[: ep.steps + 1][present]])
+        state = ep.status if ep.done else "running"
+        title = (f"{ep.scenario.name}, episode {ep.seed}: step {ep.steps} of at most "
+                 f"{ep.scenario.max_steps} ({state})")
         draw_episode_frame(fig.axes[0], result, ep.steps, goal=ep.scenario.goal, view=view,
-                           window=self.window, k=self.k, robot_radius=ep.scenario.robot_radius)
+                           window=self.window, k=self.k, robot_radius=ep.scenario.robot_radius,
+                           title=title)
         return fig
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -146,6 +147,7 @@ def write_episode_html(
     # Every frame embedded: lift matplotlib's 20 MB cap on embedded animations.
     with rc_context({"animation.embed_limit": 1024.0}):
         player = anim.to_jshtml(fps=fps, embed_frames=True, default_mode="once")
+    player = _CDN_STYLESHEET.sub("", player)
     title = html.escape(f"{result.scenario} / {result.planner}, seed {result.seed}")
     rows = "".join(
         f"<tr><th>{html.escape(str(key))}</th><td>{html.escape(_fmt(value))}</td></tr>"
@@ -156,7 +158,7 @@ def write_episode_html(
         f"<title>{title}</title>\n"
         "<style>body{font-family:sans-serif;margin:1.5em}"
         "table{border-collapse:collapse}th,td{padding:2px 10px;text-align:left;"
-        "border-bottom:1px solid #ddd}</style>\n</head>\n<body>\n"
+        "border-bottom:1px solid #ddd}" + _ICONS + "</style>\n</head>\n<body>\n"
         f"<h2>{title}: {html.escape(result.status)}</h2>\n"
         f"<p>Prediction regions: k = {k:g}, window = {window} movements; "
         "X_d is each region's point nearest the robot.</p>\n"
@@ -164,6 +166,26 @@ def write_episode_html(
         encoding="utf-8",
     )
     return out
+
+
+#: The player's buttons use Font Awesome from a CDN; the page draws them with plain
+#: characters instead, so it needs no network.
+_CDN_STYLESHEET = re.compile(r"<link[^>]*font-awesome[^>]*>", re.IGNORECASE)
+_ICON_TEXT = {
+    "fa-minus": "\u2212",
+    "fa-plus": "+",
+    "fa-fast-backward": "\u23ee",
+    "fa-fast-forward": "\u23ed",
+    "fa-step-backward": "\u25c0|",
+    "fa-step-forward": "|\u25b6",
+    "fa-play": "\u25b6",
+    "fa-pause": "\u23f8",
+}
+_ICONS = (
+    ".fa{font-style:normal}"
+    + "".join(f'.{name}::before{{content:"{text}"}}' for name, text in _ICON_TEXT.items())
+    + ".fa-flip-horizontal{display:inline-block;transform:scaleX(-1)}"
+)
 
 
 def _fmt(value: object) -> str:
