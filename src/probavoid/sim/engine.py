@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from probavoid._checks import positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
 from probavoid.sim.collision import swept_min_distance
 from probavoid.sim.scenario import ObstacleTracks, Scenario
@@ -270,14 +271,25 @@ def simulate(
 
     The same seed gives the same obstacle motion for every planner. ``params`` are passed
     to :func:`~probavoid.planners.make_planner` when ``planner`` is a name.
+
+    Every episode ends: at the goal, at a collision (``stop_on_collision``), when stuck
+    (``scenario.stuck_steps`` steps without progress, see :class:`Scenario`) or at
+    ``scenario.max_steps``. A wrong argument is a ``ValueError`` naming it.
     """
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+    seed = positive_int(seed, "seed", allow_zero=True)
     if isinstance(planner, str):
         plan = make_planner(planner, **params)
     else:
         if params:
             raise ValueError("params: only allowed when planner is given by name")
+        if not isinstance(planner, Planner):
+            raise ValueError(f"planner: expected a name or a Planner, got {planner!r}")
         plan = planner
-    tracks = scenario.obstacles(int(seed))
+    tracks = scenario.obstacles(seed)
+    if not isinstance(tracks, ObstacleTracks):
+        raise ValueError(f"scenario.obstacles: returned {type(tracks).__name__}, not tracks")
     episode = EpisodeStepper(scenario, tracks, int(seed), plan.name)
     plan.reset(episode_info(scenario, tracks))
     goal = scenario.goal
