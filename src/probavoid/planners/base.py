@@ -142,9 +142,10 @@ def available_planners() -> list[str]:
 
 
 def make_planner(name: str, **params: Any) -> Planner:
-    """Build a registered planner; an unknown name or parameter is a ``ValueError``."""
+    """Build a registered planner; an unknown name or parameter, or a bad parameter value,
+    is a ``ValueError`` that names it."""
     _load_builtin()
-    if name not in _REGISTRY:
+    if not isinstance(name, str) or name not in _REGISTRY:
         raise ValueError(f"planner: unknown name {name!r} (known: {', '.join(sorted(_REGISTRY))})")
     factory = _REGISTRY[name]
     known = _parameters(factory)
@@ -153,7 +154,12 @@ def make_planner(name: str, **params: Any) -> Planner:
         raise ValueError(
             f"planner {name!r}: unknown parameter {unknown[0]!r} (known: {', '.join(known)})"
         )
-    return factory(**params)
+    try:
+        return factory(**params)
+    except (TypeError, ValueError) as exc:
+        if any(str(exc).startswith(f"{key}") for key in params):
+            raise  # already names the parameter
+        raise ValueError(f"planner {name!r}: {exc}") from exc
 
 
 def planner_parameters(name: str) -> list[str]:

@@ -30,7 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from probavoid._checks import positive
+from probavoid._checks import positive, positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, register_planner
 
 __all__ = ["ORCAPlanner", "SocialForcePlanner", "import_pysocialforce"]
@@ -115,11 +115,7 @@ class ORCAPlanner(_VelocityMemory):
     ) -> None:
         super().__init__()
         self.neighbor_dist = positive(neighbor_dist, "neighbor_dist")
-        if int(max_neighbors) != max_neighbors or max_neighbors < 0:
-            raise ValueError(
-                f"max_neighbors: must be a non-negative integer, got {max_neighbors!r}"
-            )
-        self.max_neighbors = int(max_neighbors)
+        self.max_neighbors = positive_int(max_neighbors, "max_neighbors", allow_zero=True)
         self.time_horizon = positive(time_horizon, "time_horizon")
         self.time_horizon_obst = positive(time_horizon_obst, "time_horizon_obst")
         self.max_speed = positive(max_speed, "max_speed", allow_zero=True)

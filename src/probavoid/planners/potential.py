@@ -13,7 +13,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from probavoid._checks import positive
+from probavoid._checks import positive, positive_int
 from probavoid.field import PotentialField, Repulsion
 from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
 from probavoid.prediction import last_velocity
@@ -137,9 +137,7 @@ class PaperPlanner(_FieldPlanner):
         k: float = 2.0,
     ) -> None:
         super().__init__(c1, c2, p0, v, repulsion, d_min)
-        if int(window) != window or window < 1:
-            raise ValueError(f"window: must be a positive integer, got {window!r}")
-        self.window = int(window)
+        self.window = positive_int(window, "window")
         self.k = positive(k, "k", allow_zero=True)
 
     def regions(self, histories: list[FloatArray]) -> PredictionRegion | None:
