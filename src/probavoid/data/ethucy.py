@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +46,12 @@ DEFAULT_DT = 0.4
 #: Frame-number step of the standard files; used only when a file has no pedestrian with
 #: two annotations (so the step cannot be inferred) and no ``frame_step`` is given.
 DEFAULT_FRAME_STEP = 10
+#: Frame numbers must lie within +-2**53 (exact in floating point and far from int64's
+#: limits, so frame arithmetic cannot overflow).
+MAX_FRAME = 2**53
+#: The dense replay form (:meth:`Recording.positions_by_frame`) refuses grids larger than
+#: this many (frame, track) cells rather than exhausting memory.
+MAX_DENSE_CELLS = 200_000_000
 
 
 class DataError(ValueError):
@@ -143,8 +150,14 @@ class Recording:
         positions : (F, P, 2) with ``P = len(tracks)``; NaN where the track is absent.
         present : (F, P) bool, True where column ``p`` (``tracks[p]``) is annotated.
         """
+        n_f = (self.last_frame - self.first_frame) // self.frame_step + 1
+        n_p = len(self.tracks)
+        if n_f * n_p > MAX_DENSE_CELLS:
+            raise DataError(
+                f"{self.name}: frames {self.first_frame}..{self.last_frame} (step "
+                f"{self.frame_step}) x {n_p} tracks is too large a grid for a dense replay"
+            )
         frames = self.frames_array()
-        n_f, n_p = frames.shape[0], len(self.tracks)
         positions = np.full((n_f, n_p, 2), np.nan)
         present = np.zeros((n_f, n_p), dtype=bool)
         for p, track in enumerate(self.tracks):
@@ -212,11 +225,18 @@ def resolve_data_file(path: str | os.PathLike[str]) -> Path:
     return p
 
 
+#: A plain decimal number (what the files hold); Python's float() would also read
+#: ``1_000``, non-ASCII digits and surrounding junk of other kinds.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+
+
 def _parse_number(token: str, what: str, where: str) -> float:
-    try:
-        value = float(token)
-    except ValueError:
-        raise DataError(f"{where}: {what} is not a number: {token!r}") from None
+    if _NON_FINITE.fullmatch(token):
+        raise DataError(f"{where}: {what} is not finite: {token!r}")
+    if not _NUMBER.fullmatch(token):
+        raise DataError(f"{where}: {what} is not a number: {token!r}")
+    value = float(token)
     if not math.isfinite(value):
         raise DataError(f"{where}: {what} is not finite: {token!r}")
     return value
@@ -241,6 +261,8 @@ def _parse_rows(text: str, label: str) -> tuple[list[int], list[float], FloatArr
         frame = _parse_number(tokens[0], "frame", where)
         if frame != int(frame):
             raise DataError(f"{where}: frame is not an integer: {tokens[0]!r}")
+        if abs(frame) > MAX_FRAME:
+            raise DataError(f"{where}: frame {tokens[0]!r} is out of range (|frame| <= 2**53)")
         ped = _parse_number(tokens[1], "pedestrian_id", where)
         x = _parse_number(tokens[2], "x", where)
         y = _parse_number(tokens[3], "y", where)
@@ -290,9 +312,11 @@ def load_ethucy(
     ------
     DataError
         The file is missing (the message says where to put it), empty, or malformed: a row
-        without exactly 4 columns, a field that is not a number or not finite, a frame that
-        is not an integer or not on the grid ``first frame + j * frame_step``, or two rows
-        with the same (frame, pedestrian_id). Messages name file, line and problem.
+        without exactly 4 columns (a missing column), a field that is not a plain decimal
+        number (text, ``1_0``, hex) or not finite, a frame that is not an integer, beyond
+        ``2**53`` or not on the grid ``first frame + j * frame_step``, or two rows with the
+        same (frame, pedestrian_id). Messages name file, line and problem. Gaps in a track
+        are not errors: they split it (see the module docstring).
     """
     if not (math.isfinite(dt) and dt > 0):
         raise DataError(f"dt: must be finite and > 0, got {dt!r}")
@@ -301,7 +325,7 @@ def load_ethucy(
     p = resolve_data_file(path)
     label = p.name
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark is not data
     except UnicodeDecodeError as exc:
         raise DataError(f"{label}: not a text file ({exc.reason})") from None
     except OSError as exc:
