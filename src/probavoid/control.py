@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import as_points, positive
+from probavoid._checks import as_float_array, as_points, positive
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
 from probavoid.planners.potential import paper_regions
 from probavoid.sim.engine import MAX_HISTORY
@@ -295,9 +295,11 @@ class ControlLoopPlanner:
         t : the cycle's time on the tracker's clock; the histories are carried forward to
             it (default: the latest frame's time).
         """
-        state = as_points(robot_state, "robot_state")
+        state = as_float_array(robot_state, "robot_state")
         if state.shape not in ((2,), (4,)):
-            raise ValueError(f"robot_state: expected (2,) or (4,), got {state.shape}")
+            raise ValueError(f"robot_state: expected shape (2,) or (4,), got {state.shape}")
+        if not np.all(np.isfinite(state)):
+            raise ValueError("robot_state: contains NaN or infinite values")
         if abs(tracker.dt - self.info.dt) > _TIME_SNAP * self.info.dt:
             raise ValueError(
                 f"tracker: resamples at dt = {tracker.dt}, the planner's is {self.info.dt}"
