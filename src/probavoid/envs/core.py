@@ -7,9 +7,12 @@ and the metrics of SPEC §4), so an episode driven through an environment is the
 
 Seeding. ``reset(seed=s)`` starts the suite's episode ``s`` (the seed of
 ``probavoid.simulate`` and of ``probavoid bench``; for the replay, episode ``s`` modulo the
-number of eligible pedestrians). ``reset()`` without a seed draws the next episode from
-``np_random``, seeded once by the first seeded reset. ``options={"episode": i}`` picks
-episode ``i`` directly. Nothing reads a global random state.
+number of eligible pedestrians). ``reset()`` without a seed draws the next episode number
+from ``np_random`` — seeded by the last seeded reset (Gymnasium seeds it from the operating
+system if there never was one), so ``reset(seed=s)`` followed by unseeded resets is a
+reproducible sequence of episodes. ``options={"episode": i}`` picks episode ``i``
+directly. Nothing reads a global random state; the episodes themselves are the suites'
+seeded ones, so the environment needs no randomness of its own.
 
 Action: the robot's velocity, m/s, ``Box(-v_max, v_max, (2,))`` (``v_max`` the largest
 robot speed of the environment's episodes); a vector longer than the episode's speed is
