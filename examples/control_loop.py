@@ -105,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"per-cycle planning time: mean {ms.mean():.3f} ms, median {np.median(ms):.3f} ms, "
           f"p99 {np.percentile(ms, 99):.3f} ms, max {ms.max():.3f} ms "
           f"(budget {budget:.0f} ms; {np.mean(ms > budget):.1%} of cycles over it)")
-    print(f"minimum clearance to the humans {min_clear:.3f} m")
+    contact = " (negative: the discs overlapped)" if min_clear < 0 else ""
+    print(f"minimum clearance to the humans {min_clear:.3f} m{contact}")
     if reached:
         print(f"goal reached at t = {t:.2f} s (within {args.tolerance:g} m)")
         return 0
