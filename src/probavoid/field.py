@@ -96,9 +96,18 @@ def _perp(v: FloatArray) -> FloatArray:
 
 
 def _unit(v: FloatArray) -> tuple[FloatArray, FloatArray]:
-    n = np.linalg.norm(v, axis=-1)
-    safe = np.where(n > 0, n, 1.0)
-    return v / safe[..., None], n
+    """``v / |v|`` and ``|v|``; exactly unit length for every non-zero finite ``v``.
+
+    Scaled by the larger component first: a tiny force (``|F| ~ 1e-169``, or subnormal)
+    must neither underflow to "``|F| = 0``" nor lose the unit length, a huge one must not
+    overflow.
+    """
+    m = np.max(np.abs(v), axis=-1)
+    safe_m = np.where(m > 0, m, 1.0)
+    scaled = v / safe_m[..., None]
+    n_scaled = np.hypot(scaled[..., 0], scaled[..., 1])
+    safe = np.where(m > 0, n_scaled, 1.0)
+    return scaled / safe[..., None], m * n_scaled
 
 
 def repulsion(
