@@ -655,6 +655,65 @@ def _emptiest_corner(ax: Axes, points: FloatArray) -> tuple[float, float, str, s
 # --- animation ---------------------------------------------------------------------------
 
 
+#: Size of a frame, inches, and the axes' share of it (the legend sits on the right).
+FRAME_SIZE = (8.2, 5.6)
+AXES_BOX = {"left": 0.08, "right": 0.64, "bottom": 0.1, "top": 0.92}
+
+
+def episode_figure(dpi: int = 80) -> Figure:
+    """An empty frame figure with one axes (fixed layout: no per-frame re-layout)."""
+    fig = Figure(figsize=FRAME_SIZE, dpi=dpi)
+    fig.subplots_adjust(**AXES_BOX)
+    fig.add_subplot()
+    return fig
+
+
+def draw_episode_frame(
+    ax: Axes,
+    result: EpisodeResult,
+    step: int,
+    *,
+    goal: ArrayLike | None = None,
+    view: ArrayLike | None = None,
+    window: int = 5,
+    k: float = 2.0,
+    robot_radius: float = 0.3,
+    title: str | None = None,
+) -> None:
+    """Draw sample ``step`` of ``result`` (an episode, finished or so far) on ``ax``.
+
+    ``view``: points ``(M, 2)`` the axes must show (default: the whole episode).
+    """
+    ax.clear()
+    g = None if goal is None else np.asarray(goal, dtype=np.float64)
+    pts = _episode_points(result, g) if view is None else np.asarray(view, dtype=np.float64)
+    span = _set_limits(ax, pts, margin=0.8)
+    tr = result.tracks
+    x = result.robot[step]
+    if step < tr.n_samples and np.any(tr.present[step]):
+        _draw_regions(ax, tr, [step], span, window, k)
+        histories, _ = observe_histories(tr, step)
+        for n, h in enumerate(histories):
+            x_d = predict_region(h, window=window, k=k).nearest_point(x)
+            ax.plot([x_d[0]], [x_d[1]], marker="+", color="black", ms=10, mew=2, ls="none",
+                    zorder=6, label="X_d" if n == 0 else None)
+    _draw_tracks(ax, tr, upto=step)
+    _draw_robot_path(ax, result.robot[: step + 1], g)
+    ax.add_patch(Circle((float(x[0]), float(x[1])), robot_radius, fc=ROBOT_COLOR, alpha=0.35,
+                        label=f"robot (r = {robot_radius:g} m)"))
+    for j in np.flatnonzero(tr.present[step]):
+        ax.add_patch(Circle((float(tr.positions[step, j, 0]), float(tr.positions[step, j, 1])),
+                            float(tr.radius[j]), fc=_obstacle_color(int(j)), alpha=0.35))
+    _set_limits(ax, pts, margin=0.8)
+    _finish_axes(ax, title or _frame_title(result, step), legend="none")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.03, 1.0), fontsize=7, borderaxespad=0.0)
+
+
+def _frame_title(result: EpisodeResult, step: int) -> str:
+    return (f"{result.scenario} / {result.planner}, seed {result.seed}: step {step} "
+            f"of {result.steps} (episode: {result.status})")
+
+
 def animate_episode(
     result: EpisodeResult,
     path_gif: str | Path,
@@ -676,34 +735,12 @@ def animate_episode(
     out.parent.mkdir(parents=True, exist_ok=True)
     g = _goal_of(result, goal)
     allpts = _episode_points(result, g)
-    tr = result.tracks
-    # A fixed layout with room for the legend on the right: the constrained layout would
-    # be recomputed for every frame.
-    fig = Figure(figsize=(8.2, 5.6))
-    fig.subplots_adjust(left=0.08, right=0.64, bottom=0.1, top=0.92)
-    ax = fig.add_subplot()
+    fig = episode_figure()
+    ax = fig.axes[0]
 
     def draw(i: int) -> list[Any]:
-        ax.clear()
-        span = _set_limits(ax, allpts, margin=0.8)
-        if i < tr.n_samples - 1 and np.any(tr.present[i]):
-            _draw_regions(ax, tr, [i], span, window, k)
-            histories, _ = observe_histories(tr, i)
-            for n, h in enumerate(histories):
-                x_d = predict_region(h, window=window, k=k).nearest_point(result.robot[i])
-                ax.plot([x_d[0]], [x_d[1]], marker="+", color="black", ms=10, mew=2, ls="none",
-                        zorder=6, label="X_d" if n == 0 else None)
-        _draw_tracks(ax, tr, upto=i)
-        _draw_robot_path(ax, result.robot[: i + 1], g)
-        ax.add_patch(Circle((float(result.robot[i, 0]), float(result.robot[i, 1])), robot_radius,
-                            fc=ROBOT_COLOR, alpha=0.35, label=f"robot (r = {robot_radius:g} m)"))
-        for j in np.flatnonzero(tr.present[i]):
-            ax.add_patch(Circle((float(tr.positions[i, j, 0]), float(tr.positions[i, j, 1])),
-                                float(tr.radius[j]), fc=_obstacle_color(int(j)), alpha=0.35))
-        _set_limits(ax, allpts, margin=0.8)
-        _finish_axes(ax, f"{result.scenario} / {result.planner}, seed {result.seed}: step {i}"
-                         f" of {result.steps} (episode: {result.status})", legend="none")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.03, 1.0), fontsize=7, borderaxespad=0.0)
+        draw_episode_frame(ax, result, i, goal=g, view=allpts, window=window, k=k,
+                           robot_radius=robot_radius)
         return []
 
     anim = FuncAnimation(fig, draw, frames=result.steps + 1, blit=False)
