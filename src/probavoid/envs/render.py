@@ -42,6 +42,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+
 def frame_rgb(fig: Figure) -> NDArray[np.uint8]:
     """The figure rendered off-screen as an ``(H, W, 3)`` uint8 image."""
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
