@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from probavoid._checks import as_points, positive
-from probavoid.region import PredictionRegion
+from probavoid.region import PredictionRegion, _nearest_point
 
 __all__ = ["PotentialField", "attraction", "repulsion"]
 
@@ -138,10 +138,26 @@ def repulsion(
     """
     xq = as_points(x, "x")
     xd_ = as_points(xd, "xd")
-    diff = xq - xd_
+    c = None if centre is None else as_points(centre, "centre")
+    fb = None if fallback is None else as_points(fallback, "fallback")
+    return _repulsion(xq, xd_, c2, p0, mode, d_min, c, fb)
+
+
+def _repulsion(
+    xq: FloatArray,
+    xd: FloatArray,
+    c2: float,
+    p0: float,
+    mode: Repulsion,
+    d_min: float,
+    centre: FloatArray | None,
+    fallback: FloatArray | None,
+) -> FloatArray:
+    """:func:`repulsion` on validated arrays."""
+    diff = xq - xd
     direction, d = _unit(diff)
     if centre is not None:
-        from_centre, dc = _unit(xq - as_points(centre, "centre"))
+        from_centre, dc = _unit(xq - centre)
         direction = np.where((d > 0)[..., None], direction, from_centre)
         d_known = (d > 0) | (dc > 0)
     else:
@@ -149,7 +165,7 @@ def repulsion(
     if fallback is None:
         fb = np.zeros_like(direction)
     else:
-        fb, _ = _unit(np.broadcast_to(as_points(fallback, "fallback"), direction.shape))
+        fb, _ = _unit(np.broadcast_to(fallback, direction.shape))
     fb = np.where((np.linalg.norm(fb, axis=-1) > 0)[..., None], fb, np.array([1.0, 0.0]))
     direction = np.where(d_known[..., None], direction, fb)
     de = np.maximum(d, d_min)
@@ -195,26 +211,21 @@ class PotentialField:
     ) -> FloatArray:
         """Eq (18) for every obstacle: ``(..., N, 2)`` (zero where ``mask`` is False)."""
         regions = as_region_batch(regions)
-        xq = as_points(x, "x")[..., None, :]
+        xq = as_points(x, "x")
         if regions is None:
-            return np.zeros(xq.shape[:-2] + (0, 2))
-        xd = regions.nearest_point(xq)
-        if regions.velocity is not None:
-            fallback = _perp(regions.velocity)
-        else:
-            fallback = np.zeros_like(regions.mean)
-        # Obstacle standing still on the robot: push across the goal direction instead.
-        to_goal = as_points(goal, "goal")[..., None, :] - xq
-        fallback = np.where(
-            (np.linalg.norm(fallback, axis=-1) > 0)[..., None], fallback, _perp(to_goal)
+            return np.zeros(xq.shape[:-1] + (0, 2))
+        g = as_points(goal, "goal")
+        _check_batch(xq, g, regions, mask)
+        return self._repulsions(xq, g, regions, mask)
+
+    def _repulsions(
+        self, xq: FloatArray, g: FloatArray, regions: PredictionRegion, mask: ArrayLike | None
+    ) -> FloatArray:
+        """:meth:`repulsions` on validated arguments."""
+        return _repulsions(
+            xq, g, regions.mean, regions.cov, regions.k, regions.velocity, mask,
+            self.c2, self.p0, self.repulsion, self.d_min,
         )
-        f = repulsion(
-            xq, xd, self.c2, self.p0, mode=self.repulsion, d_min=self.d_min,
-            centre=regions.mean, fallback=fallback,
-        )
-        if mask is not None:
-            f = np.where(np.asarray(mask, dtype=bool)[..., None], f, 0.0)
-        return f
 
     def force(
         self,
@@ -231,9 +242,16 @@ class PotentialField:
         xq, g = as_points(x, "x"), as_points(goal, "goal")
         regions = as_region_batch(regions)
         _check_batch(xq, g, regions, mask)
-        f = attraction(xq, g, self.c1)
+        return self._force(xq, g, regions, mask)
+
+    def _force(
+        self, xq: FloatArray, g: FloatArray, regions: PredictionRegion | None,
+        mask: ArrayLike | None,
+    ) -> FloatArray:
+        """:meth:`force` on validated arguments."""
+        f = -self.c1 * (xq - g)  # eq (17)
         if regions is not None and regions.mean.shape[-2] > 0:
-            f = f + self.repulsions(xq, g, regions, mask).sum(axis=-2)
+            f = f + self._repulsions(xq, g, regions, mask).sum(axis=-2)  # eq (19)
         return f
 
     def step(
@@ -251,12 +269,49 @@ class PotentialField:
         Otherwise the step is exactly ``v dt`` long. The result is finite for every finite
         input; wrong shapes or NaN/inf are a ``ValueError`` naming the argument.
         """
-        positive(dt, "dt")
+        dt = positive(dt, "dt")
         xq = as_points(x, "x")
         g = as_points(goal, "goal")
-        f = self.force(xq, g, regions, mask)
-        f0, norm = _unit(f)  # eq (20)
-        reach = self.v * dt
-        nxt = np.where((norm > 0)[..., None], xq + reach * f0, xq)  # eq (21)
-        at_goal = np.linalg.norm(g - xq, axis=-1) <= reach
-        return np.where(at_goal[..., None], np.broadcast_to(g, nxt.shape), nxt)
+        batch = as_region_batch(regions)
+        _check_batch(xq, g, batch, mask)
+        return _step(xq, g, self._force(xq, g, batch, mask), self.v * dt)
+
+
+def _step(xq: FloatArray, g: FloatArray, f: FloatArray, reach: ArrayLike) -> FloatArray:
+    """Eq (20)-(21) on validated arrays: ``xq + reach F / |F|``, onto the goal within
+    ``reach`` (``(...)``, broadcast against the robots), staying where ``|F| = 0``."""
+    r = np.asarray(reach, dtype=np.float64)[..., None]
+    f0, norm = _unit(f)  # eq (20)
+    nxt = np.where((norm > 0)[..., None], xq + r * f0, xq)  # eq (21)
+    at_goal = np.linalg.norm(g - xq, axis=-1, keepdims=True) <= r
+    return np.where(at_goal, np.broadcast_to(g, nxt.shape), nxt)
+
+
+def _repulsions(
+    xq: FloatArray,
+    g: FloatArray,
+    mean: FloatArray,
+    cov: FloatArray,
+    k: float,
+    velocity: FloatArray | None,
+    mask: ArrayLike | None,
+    c2: float,
+    p0: float,
+    mode: Repulsion,
+    d_min: float,
+) -> FloatArray:
+    """Eq (18) of every region ``(..., N)`` for robots ``xq (..., 2)``, on validated
+    arrays: ``(..., N, 2)``, zero where ``mask`` is False. The numpy path of
+    :mod:`probavoid.kernel` (its compiled twin: ``probavoid._jit``)."""
+    xo = xq[..., None, :]
+    xd = _nearest_point(xo, mean, cov, k)
+    fallback = np.zeros_like(mean) if velocity is None else _perp(velocity)
+    # Obstacle standing still on the robot: push across the goal direction instead.
+    to_goal = g[..., None, :] - xo
+    fallback = np.where(
+        (np.linalg.norm(fallback, axis=-1) > 0)[..., None], fallback, _perp(to_goal)
+    )
+    f = _repulsion(xo, xd, c2, p0, mode, d_min, mean, fallback)
+    if mask is not None:
+        f = np.where(np.asarray(mask, dtype=bool)[..., None], f, 0.0)
+    return f

@@ -131,15 +131,24 @@ def principal_axes(cov: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
     c = np.asarray(cov, dtype=np.float64)
     a, b, d = c[..., 0, 0], c[..., 0, 1], c[..., 1, 1]
     half_tr = 0.5 * (a + d)
-    rad = np.hypot(0.5 * (a - d), b)
+    half_diff = 0.5 * (a - d)
+    rad = np.hypot(half_diff, b)
     lam1 = np.maximum(half_tr + rad, 0.0)
     det = a * d - b * b
     # det / lam1 avoids the cancellation of half_tr - rad for thin ellipses.
     safe = np.where(lam1 > 0, lam1, 1.0)
     lam2 = np.where(lam1 > 0, np.maximum(det, 0.0) / safe, 0.0)
     lam2 = np.where(lam2 <= MINOR_AXIS_RATIO * lam1, 0.0, np.minimum(lam2, lam1))
-    theta = 0.5 * np.arctan2(2.0 * b, a - d)
-    major = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    # The eigenvector without trigonometry: (lam1 - d, b) or (b, lam1 - a), divided by
+    # rad, whichever has the component 1 + |a - d| / (2 rad) >= 1 (no cancellation, no
+    # overflow); the sign makes its x component >= 0. rad = 0 (isotropic) gives (1, 0).
+    r = np.where(rad > 0, rad, 1.0)
+    p, q = half_diff / r, b / r
+    vx = np.where(half_diff >= 0, 1.0 + p, q)
+    vy = np.where(half_diff >= 0, q, 1.0 - p)
+    sign = np.where(vx < 0, -1.0, 1.0)
+    norm = np.hypot(vx, vy)
+    major = np.stack([sign * vx / norm, sign * vy / norm], axis=-1)
     return lam1, lam2, major
 
 
@@ -208,6 +217,12 @@ def nearest_point_on_ellipse(
     mu = as_points(mean, "mean")
     c = as_cov(cov)
     _batch_shape(("x", "mean", "cov"), xq.shape[:-1], mu.shape[:-1], c.shape[:-2])
+    return _nearest_point(xq, mu, c, k)
+
+
+def _nearest_point(xq: FloatArray, mu: FloatArray, c: FloatArray, k: float) -> FloatArray:
+    """:func:`nearest_point_on_ellipse` on validated arrays (the numpy path of
+    :mod:`probavoid.kernel`; its compiled twin is ``probavoid._jit.nearest``)."""
     lam1, lam2, major = principal_axes(c)
     shape = np.broadcast_shapes(xq.shape, mu.shape, major.shape)
     xq, mu, major = (np.broadcast_to(v, shape) for v in (xq, mu, major))
