@@ -482,7 +482,8 @@ def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: 
     results = {n: B.run_episode(spec, n, tracks=tracks) for n in names}
     plotting.save(plotting.plot_comparison(results), out_dir / f"{suite}_trajectories.png")
     plotting.animate_comparison(results, out_dir / f"{suite}_episode.gif")
-    out.print(f"per-episode results and plots written to {out_dir}")
+    # stderr: with --json, stdout holds the JSON object alone
+    err.print(f"per-episode results and plots written to {out_dir}", soft_wrap=True)
 
 
 @app.command()
