@@ -1,0 +1,457 @@
+"""Calibrated prediction regions: an uncertainty model whose k-sigma ellipse tells the truth.
+
+The paper's region (eq 7–14, covariance scaled by ``h``) holds the true next position of a
+real pedestrian 44–62 % of the time against a nominal 86.5 %, and 1–28 % at 4.8 s. Its
+centre (eq 1, ``r_i + h (r_i - r_{i-1})``) is kept; its covariance at horizon ``h``
+(``t = h dt`` seconds ahead) is replaced by a sum of physically distinct terms::
+
+    Σ(h) = floor^2 I                                   annotation / measurement floor
+         + noise_gain h^noise_power S_acc              velocity-estimate noise
+         + speed_gain^2 s^speed_power t^speed_time_power (u u^T + cross_ratio n n^T)
+                                                       manoeuvres, growing with speed
+         + growth^2 t^growth_power I                   starting, stopping, turning
+         + accel_gain^2 |a|^2 t^accel_power I          an acceleration already under way
+
+- ``S_acc`` (m^2): the second moment of the observed second differences
+  ``r_k - 2 r_{k-1} + r_{k-2}`` — exactly the one-step error of eq (1) on the past, so it
+  measures how well eq (1) has been doing for *this* obstacle (noisy annotations, jerky
+  motion); ``h^noise_power`` carries it forward (a velocity error grows like ``h``, its
+  variance like ``h^2``).
+- ``s`` (m/s): the speed of eq (1)'s velocity; ``u`` its direction, ``n`` the normal.
+- ``a`` (m/s^2): the change of velocity across the observed movements.
+- the statistics use the last ``obs_window`` movements (fewer if the history is shorter;
+  with one position everything but the floor and ``growth`` is zero: a static obstacle).
+
+Units are metres and seconds, so the same model serves any observation interval ``dt``.
+
+The defaults of :class:`CalibratedModel` are the values fitted by ``probavoid fit`` on the
+three development scenes (``shared/data/ethucy``: ETH, Hotel, Zara 1) and on nothing else:
+the fit maximises calibration — it minimises, over scenes weighted equally and horizons
+1..12, the squared difference between the coverage of the k-sigma region (a smoothed
+indicator) and the nominal ``1 - exp(-k^2/2)``, plus a small negative-log-likelihood term
+that picks the sharpest of equally calibrated models — with a Nelder–Mead search over the
+logarithms of the gains. Re-run it with ``probavoid fit --json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from probavoid._checks import as_history, positive
+from probavoid.data.ethucy import DataError, Recording, load_ethucy
+from probavoid.evaluate import evaluate_prediction, nominal_coverage, prediction_windows
+from probavoid.prediction import last_velocity, predict_mean
+from probavoid.region import PredictionRegion
+
+__all__ = [
+    "CalibratedModel",
+    "FitResult",
+    "PredictionModel",
+    "calibrated_covariance",
+    "calibrated_region",
+    "evaluate_model",
+    "fit_calibration",
+    "gaussian_nll",
+    "nelder_mead",
+]
+
+FloatArray = NDArray[np.float64]
+PredictionModel = Literal["paper", "calibrated"]
+MODELS: tuple[PredictionModel, ...] = ("paper", "calibrated")
+
+
+@dataclass(frozen=True)
+class CalibratedModel:
+    """The parameters of the calibrated covariance (module docstring for the formula).
+
+    Defaults: fitted by ``probavoid fit`` on the three development scenes (k = 2,
+    8 observed / 12 predicted positions, every full window).
+
+    Attributes
+    ----------
+    floor : metres; the standard deviation of the isotropic floor.
+    noise_gain, noise_power : multiplier and horizon exponent of ``S_acc``.
+    speed_gain : m^(1 - speed_power/2) s^(speed_power/2 - speed_time_power/2); with
+        ``speed_power = 2`` a fraction of the distance covered.
+    speed_power, speed_time_power : exponents of the speed (m/s) and the time (s).
+    cross_ratio : cross-track / along-track variance of the speed term.
+    growth, growth_power : isotropic growth, m / s^(growth_power/2), and its exponent.
+    accel_gain, accel_power : observed-acceleration term, s^(2 - accel_power/2), exponent.
+    obs_window : movements the statistics use (7 = all of 8 observed positions).
+    """
+
+    floor: float = 0.0
+    noise_gain: float = 2.35
+    noise_power: float = 1.57
+    speed_gain: float = 0.176
+    speed_power: float = 2.0
+    speed_time_power: float = 3.31
+    cross_ratio: float = 0.082
+    growth: float = 0.0159
+    growth_power: float = 1.17
+    accel_gain: float = 0.136
+    accel_power: float = 1.58
+    obs_window: int = 7
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if f.name == "obs_window":
+                continue
+            positive(getattr(self, f.name), f.name, allow_zero=True)
+        if int(self.obs_window) != self.obs_window or self.obs_window < 1:
+            raise ValueError(f"obs_window: must be a positive integer, got {self.obs_window!r}")
+
+    def to_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+
+def _features(
+    history: FloatArray, obs_window: int, dt: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Velocity per step ``(..., 2)``, ``S_acc`` ``(..., 2, 2)`` and acceleration ``(..., 2)``."""
+    batch = history.shape[:-2]
+    vel = last_velocity(history)
+    recent = history[..., -(obs_window + 1) :, :]
+    moves = np.diff(recent, axis=-2)
+    n = moves.shape[-2]
+    if n >= 2:
+        acc = np.diff(moves, axis=-2)
+        s_acc = np.einsum("...ki,...kj->...ij", acc, acc) / acc.shape[-2]
+        accel = (moves[..., -1, :] - moves[..., 0, :]) / (dt * dt * (n - 1))
+    else:
+        s_acc = np.zeros(batch + (2, 2))
+        accel = np.zeros(batch + (2,))
+    return vel, s_acc, accel
+
+
+def _covariance_from_features(
+    vel: FloatArray,
+    s_acc: FloatArray,
+    accel: FloatArray,
+    horizons: FloatArray,
+    dt: float,
+    m: CalibratedModel,
+) -> FloatArray:
+    """``(..., H, 2, 2)`` from features ``(..., 2)``, ``(..., 2, 2)``, ``(..., 2)``."""
+    h = horizons
+    t = h * dt
+    eye = np.eye(2)
+    step = np.hypot(vel[..., 0], vel[..., 1])
+    speed = step / dt
+    safe = np.where(step > 0, step, 1.0)
+    u = np.where((step > 0)[..., None], vel / safe[..., None], np.array([1.0, 0.0]))
+    uu = u[..., :, None] * u[..., None, :]
+    aniso = uu + m.cross_ratio * (eye - uu)
+    speed_term = (m.speed_gain**2) * np.where(speed > 0, speed, 0.0) ** m.speed_power
+    a2 = accel[..., 0] ** 2 + accel[..., 1] ** 2
+    sig = (
+        (m.floor**2 + m.growth**2 * t**m.growth_power)[:, None, None] * eye
+        + (m.noise_gain * h**m.noise_power)[:, None, None] * s_acc[..., None, :, :]
+        + speed_term[..., None, None, None]
+        * (t**m.speed_time_power)[:, None, None]
+        * aniso[..., None, :, :]
+        + (m.accel_gain**2 * a2)[..., None, None, None]
+        * (t**m.accel_power)[:, None, None]
+        * eye
+    )
+    return np.asarray(sig, dtype=np.float64)
+
+
+def calibrated_covariance(
+    history: ArrayLike,
+    horizons: int | Sequence[int] | ArrayLike,
+    dt: float,
+    model: CalibratedModel | None = None,
+) -> FloatArray:
+    """The calibrated covariance of the predicted position ``h`` steps ahead.
+
+    Parameters
+    ----------
+    history : (..., T, 2) positions, oldest first, ``dt`` seconds apart.
+    horizons : a horizon ``h >= 1`` or a sequence of them, ``(H,)``.
+    dt : observation interval, seconds.
+    model : parameters (default: the fitted :class:`CalibratedModel`).
+
+    Returns
+    -------
+    ``(..., 2, 2)`` for a single horizon, ``(..., H, 2, 2)`` for a sequence.
+    """
+    m = model if model is not None else CalibratedModel()
+    hist = as_history(history)
+    dt = positive(dt, "dt")
+    hs = np.atleast_1d(np.asarray(horizons, dtype=np.float64))
+    if hs.ndim != 1 or np.any(hs < 1) or np.any(hs != np.round(hs)):
+        raise ValueError(f"horizons: must be positive integers, got {horizons!r}")
+    vel, s_acc, accel = _features(hist, m.obs_window, dt)
+    cov = _covariance_from_features(vel, s_acc, accel, hs, dt, m)
+    return cov[..., 0, :, :] if np.ndim(horizons) == 0 else cov
+
+
+def calibrated_region(
+    history: ArrayLike,
+    horizon: int = 1,
+    dt: float = 0.4,
+    k: float = 2.0,
+    model: CalibratedModel | None = None,
+) -> PredictionRegion:
+    """The calibrated prediction region: eq (1)'s centre, the calibrated covariance."""
+    if int(horizon) != horizon or horizon < 1:
+        raise ValueError(f"horizon: must be a positive integer, got {horizon!r}")
+    hist = as_history(history)
+    cov = calibrated_covariance(hist, int(horizon), dt, model)
+    return PredictionRegion(predict_mean(hist, int(horizon)), cov, k, last_velocity(hist))
+
+
+# --- scoring -------------------------------------------------------------------------------
+
+
+def _mahalanobis_and_logdet(err: FloatArray, cov: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``err^T Σ^-1 err`` and ``log det Σ``; ``inf`` / ``-inf`` where ``Σ`` is singular."""
+    a, b, c = cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 1]
+    det = a * c - b * b
+    regular = det > 1e-300
+    safe = np.where(regular, det, 1.0)
+    m2 = (c * err[..., 0] ** 2 - 2 * b * err[..., 0] * err[..., 1] + a * err[..., 1] ** 2) / safe
+    m2 = np.where(regular, m2, np.inf)
+    logdet = np.where(regular, np.log(safe), -np.inf)
+    return m2, logdet
+
+
+def gaussian_nll(err: ArrayLike, cov: ArrayLike) -> FloatArray:
+    """Negative log-likelihood (nats) of errors ``(..., 2)`` under ``N(0, cov)``.
+
+    ``inf`` where the covariance is singular (the paper's region for uniform motion).
+    """
+    e = np.asarray(err, dtype=np.float64)
+    m2, logdet = _mahalanobis_and_logdet(e, np.asarray(cov, dtype=np.float64))
+    with np.errstate(invalid="ignore"):
+        out = 0.5 * m2 + 0.5 * logdet + math.log(2.0 * math.pi)
+    return np.asarray(np.where(np.isfinite(m2), out, np.inf), dtype=np.float64)
+
+
+def _load(recording_or_path: Recording | str | os.PathLike[str]) -> Recording:
+    if isinstance(recording_or_path, Recording):
+        return recording_or_path
+    return load_ethucy(recording_or_path)
+
+
+def evaluate_model(
+    recording_or_path: Recording | str | os.PathLike[str],
+    model: PredictionModel = "paper",
+    k: float = 2.0,
+    window: int = 5,
+    calibration: CalibratedModel | None = None,
+    obs_len: int = 8,
+    pred_len: int = 12,
+) -> dict[str, Any]:
+    """ADE/FDE, coverage per horizon 1..12 and negative log-likelihood of a region model.
+
+    ``model="paper"``: :func:`probavoid.evaluate.evaluate_prediction` (eq 7–14 over the
+    last ``window`` movements, covariance ``× h``); ``"calibrated"``: this module's model.
+    Both share eq (1)'s centre, so ADE/FDE are the same.
+
+    Returns the keys of :func:`~probavoid.evaluate.evaluate_prediction` plus ``model``,
+    ``nll`` (mean over windows and horizons, nats per 2-D position; ``inf`` when some
+    covariance is singular), ``nll_regular`` (the mean over the non-singular ones),
+    ``singular_fraction`` and ``nll_by_horizon``.
+    """
+    if model not in MODELS:
+        raise ValueError(f"model: unknown name {model!r} (known: {', '.join(MODELS)})")
+    rec = _load(recording_or_path)
+    base = evaluate_prediction(rec, obs_len=obs_len, pred_len=pred_len, window=window, k=k)
+    windows = prediction_windows(rec, obs_len, pred_len)
+    obs, fut = windows[:, :obs_len], windows[:, obs_len:]
+    hs = np.arange(1, pred_len + 1)
+    pred = np.stack([predict_mean(obs, int(h)) for h in hs], axis=1)
+    err = fut - pred  # (W, H, 2)
+    if model == "paper":
+        from probavoid.prediction import movement_statistics
+
+        _, c = movement_statistics(obs, window)
+        cov = hs[None, :, None, None] * c[:, None]
+    else:
+        cov = calibrated_covariance(obs, hs, rec.dt, calibration)
+        m2, _ = _mahalanobis_and_logdet(err, cov)
+        inside = m2 <= k * k * (1.0 + 1e-12)
+        base["coverage"] = {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
+        base.pop("window", None)
+        base["calibration"] = (calibration or CalibratedModel()).to_dict()
+    nll = gaussian_nll(err, cov)
+    finite = np.isfinite(nll)
+    base["model"] = model
+    base["nll"] = float(nll.mean()) if finite.all() else math.inf
+    base["nll_regular"] = float(nll[finite].mean()) if finite.any() else math.inf
+    base["singular_fraction"] = float(1.0 - finite.mean())
+    base["nll_by_horizon"] = {
+        str(int(h)): (float(nll[:, i].mean()) if finite[:, i].all() else math.inf)
+        for i, h in enumerate(hs)
+    }
+    return base
+
+
+# --- fitting -------------------------------------------------------------------------------
+
+#: Parameters the fit searches (``log`` of gains, exponents as they are) and their order.
+FIT_PARAMETERS = (
+    "floor", "noise_gain", "noise_power", "speed_gain", "speed_time_power", "cross_ratio",
+    "growth", "growth_power", "accel_gain", "accel_power",
+)  # fmt: skip
+_LOG_PARAMETERS = {"floor", "noise_gain", "speed_gain", "cross_ratio", "growth", "accel_gain"}
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """What ``probavoid fit`` found: the model, the objective, per-scene coverage."""
+
+    model: CalibratedModel
+    objective: float
+    evaluations: int
+    coverage: dict[str, dict[str, float]]
+    files: list[str]
+
+
+def nelder_mead(
+    f: Callable[[FloatArray], float],
+    x0: ArrayLike,
+    step: float = 0.3,
+    max_evals: int = 4000,
+    tol: float = 1e-10,
+) -> tuple[FloatArray, float, int]:
+    """Minimise ``f`` from ``x0`` with the Nelder–Mead simplex (standard coefficients).
+
+    Returns the best point, its value and the number of evaluations.
+    """
+    x = np.asarray(x0, dtype=np.float64)
+    n = x.size
+    simplex = np.vstack([x] + [x + step * np.eye(n)[i] for i in range(n)])
+    values = np.array([f(p) for p in simplex])
+    evals = n + 1
+    while evals < max_evals:
+        order = np.argsort(values)
+        simplex, values = simplex[order], values[order]
+        if abs(values[-1] - values[0]) <= tol * (abs(values[0]) + tol):
+            break
+        centroid = simplex[:-1].mean(axis=0)
+        xr = centroid + (centroid - simplex[-1])
+        fr = f(xr)
+        evals += 1
+        if fr < values[0]:
+            xe = centroid + 2.0 * (centroid - simplex[-1])
+            fe = f(xe)
+            evals += 1
+            simplex[-1], values[-1] = (xe, fe) if fe < fr else (xr, fr)
+        elif fr < values[-2]:
+            simplex[-1], values[-1] = xr, fr
+        else:
+            if fr < values[-1]:  # outside contraction
+                xc = centroid + 0.5 * (xr - centroid)
+                fc = f(xc)
+                accept = fc <= fr
+            else:  # inside contraction
+                xc = centroid + 0.5 * (simplex[-1] - centroid)
+                fc = f(xc)
+                accept = fc < values[-1]
+            evals += 1
+            if accept:
+                simplex[-1], values[-1] = xc, fc
+            else:
+                simplex[1:] = simplex[0] + 0.5 * (simplex[1:] - simplex[0])
+                values[1:] = [f(p) for p in simplex[1:]]
+                evals += n
+    best = int(np.argmin(values))
+    return simplex[best], float(values[best]), evals
+
+
+def _encode(model: CalibratedModel, names: Sequence[str]) -> FloatArray:
+    vals = []
+    for name in names:
+        v = float(getattr(model, name))
+        vals.append(math.log(max(v, 1e-12)) if name in _LOG_PARAMETERS else v)
+    return np.array(vals)
+
+
+def _decode(theta: FloatArray, names: Sequence[str], base: CalibratedModel) -> CalibratedModel:
+    values: dict[str, float] = {}
+    for name, v in zip(names, theta, strict=True):
+        if name in _LOG_PARAMETERS:
+            values[name] = math.exp(min(float(v), 50.0))
+        else:
+            values[name] = min(max(float(v), 0.0), 8.0)  # exponents stay in a sane range
+    return dataclasses.replace(base, **values)
+
+
+def fit_calibration(
+    data: Sequence[Recording | str | os.PathLike[str]],
+    k: float = 2.0,
+    obs_len: int = 8,
+    pred_len: int = 12,
+    start: CalibratedModel | None = None,
+    parameters: Sequence[str] = FIT_PARAMETERS,
+    max_evals: int = 4000,
+    nll_weight: float = 1e-3,
+) -> FitResult:
+    """Fit :class:`CalibratedModel` to recordings (the development scenes, and only those).
+
+    The objective (module docstring): per scene and horizon, the squared gap between the
+    smoothed coverage ``mean(sigmoid((k^2 - m^2) / temp))`` and nominal, summed over the
+    horizons and averaged over the scenes (equal weights: a big scene does not drown a
+    small one), plus ``nll_weight`` times the mean NLL. Two passes, ``temp = 0.3`` then
+    ``0.1`` (smooth first, then close to the true indicator).
+    """
+    unknown = sorted(set(parameters) - {f.name for f in dataclasses.fields(CalibratedModel)})
+    if unknown or "obs_window" in parameters:
+        raise ValueError(f"parameters: cannot fit {unknown or ['obs_window']}")
+    if not data:
+        raise ValueError("data: give at least one recording to fit on")
+    base = start if start is not None else CalibratedModel()
+    nominal = nominal_coverage(k)
+    hs = np.arange(1, pred_len + 1, dtype=np.float64)
+    scenes = []
+    names_of_files = []
+    for item in data:
+        rec = _load(item)
+        windows = prediction_windows(rec, obs_len, pred_len)
+        if windows.shape[0] == 0:
+            raise DataError(f"{rec.name}: no full window of {obs_len + pred_len} positions")
+        obs, fut = windows[:, :obs_len], windows[:, obs_len:]
+        pred = np.stack([predict_mean(obs, int(h)) for h in hs], axis=1)
+        feats = _features(obs, base.obs_window, rec.dt)
+        scenes.append((feats, fut - pred, rec.dt, rec.name))
+        names_of_files.append(str(rec.path) if rec.path is not None else rec.name)
+
+    def objective(theta: FloatArray, temp: float) -> float:
+        m = _decode(theta, parameters, base)
+        total = 0.0
+        for (vel, s_acc, accel), err, dt, _ in scenes:
+            cov = _covariance_from_features(vel, s_acc, accel, hs, dt, m)
+            m2, logdet = _mahalanobis_and_logdet(err, cov)
+            z = np.clip((k * k - m2) / temp, -60.0, 60.0)
+            soft = 1.0 / (1.0 + np.exp(-z))
+            gap = soft.mean(axis=0) - nominal
+            nll = np.where(np.isfinite(m2), 0.5 * m2 + 0.5 * logdet, 1e6)
+            total += float(np.sum(gap**2)) + nll_weight * float(np.mean(np.minimum(nll, 1e6)))
+        return total / len(scenes)
+
+    theta = _encode(base, parameters)
+    evals = 0
+    value = math.inf
+    for temp in (0.3, 0.1):
+        theta, value, n = nelder_mead(lambda t, tt=temp: objective(t, tt), theta,
+                                      max_evals=max_evals)
+        evals += n
+    fitted = _decode(theta, parameters, base)
+    coverage: dict[str, dict[str, float]] = {}
+    for (vel, s_acc, accel), err, dt, name in scenes:
+        cov = _covariance_from_features(vel, s_acc, accel, hs, dt, fitted)
+        m2, _ = _mahalanobis_and_logdet(err, cov)
+        inside = m2 <= k * k * (1.0 + 1e-12)
+        coverage[name] = {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
+    return FitResult(fitted, value, evals, coverage, names_of_files)
