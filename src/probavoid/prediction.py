@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import as_history
+from probavoid._checks import as_float_array, as_history, positive_int
 
-__all__ = ["predict_mean", "movement_statistics", "last_velocity"]
+__all__ = ["predict_mean", "movement_statistics", "masked_movement_statistics", "last_velocity"]
 
 FloatArray = NDArray[np.float64]
 
@@ -79,4 +79,54 @@ def movement_statistics(history: ArrayLike, window: int = 5) -> tuple[FloatArray
     mean = moves.sum(axis=-2) / n  # eq (11)-(12)
     dev = moves - mean[..., None, :]
     cov = np.einsum("...ki,...kj->...ij", dev, dev) / n  # eq (7), (8), (14)
+    return mean, cov
+
+
+def masked_movement_statistics(
+    history: ArrayLike, valid: ArrayLike, window: int = 5
+) -> tuple[FloatArray, FloatArray]:
+    """Eq (7)–(14) over the *valid* movements only: histories padded to a common length.
+
+    A movement ``r_k - r_{k-1}`` counts when both its positions are valid; the statistics
+    use the valid movements among the last ``window`` (those of the last ``window + 1``
+    positions). When the valid positions of a row are a suffix — an obstacle seen since it
+    last appeared, as the simulator hands them over — the numbers are exactly
+    :func:`movement_statistics` of that suffix, bit for bit (the invalid movements enter
+    the sums as exact zeros ahead of the valid ones).
+
+    Parameters
+    ----------
+    history : (..., T, 2) positions, oldest first; invalid entries may hold anything.
+    valid : (..., T) bool, which positions were observed.
+    window : n, the number of movements used (``>= 1``).
+
+    Returns
+    -------
+    mean : (..., 2), cov : (..., 2, 2) as :func:`movement_statistics`; zero for rows with
+        fewer than one valid movement (with one, the covariance is zero).
+    """
+    window = positive_int(window, "window")
+    h = as_float_array(history, "history")
+    if h.ndim < 2 or h.shape[-1] != 2:
+        raise ValueError(f"history: expected shape (..., T, 2), got {h.shape}")
+    v = np.asarray(valid, dtype=bool)
+    if v.shape != h.shape[:-1]:
+        raise ValueError(f"valid: expected shape {h.shape[:-1]}, got {v.shape}")
+    if not np.all(np.isfinite(h[v])):
+        raise ValueError("history: contains NaN or infinite values where valid")
+    return _masked_movement_statistics(h, v, window)
+
+
+def _masked_movement_statistics(
+    h: FloatArray, v: NDArray[np.bool_], window: int
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`masked_movement_statistics` on validated arrays."""
+    recent = h[..., -(window + 1) :, :]
+    ok = v[..., -(window + 1) :]
+    both = (ok[..., 1:] & ok[..., :-1])[..., None]
+    moves = np.where(both, np.diff(recent, axis=-2), 0.0)  # eq (9)-(10)
+    n = np.maximum(both.sum(axis=-2), 1)  # (..., 1)
+    mean = moves.sum(axis=-2) / n  # eq (11)-(12)
+    dev = np.where(both, moves - mean[..., None, :], 0.0)
+    cov = np.einsum("...ki,...kj->...ij", dev, dev) / n[..., None]  # eq (7), (8), (14)
     return mean, cov
