@@ -61,17 +61,22 @@ def positive(value: float, name: str, *, allow_zero: bool = False) -> float:
     bound = ">= 0" if allow_zero else "> 0"
     v = _real(value, name, f"finite and {bound}")
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise ValueError(f"{name}: must be finite and {bound}, got {value!r}")
+        raise ValueError(f"{name}: must be finite and {bound}, got {_short(value)}")
     return v
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _real(value: object, name: str, what: str) -> float:
     if isinstance(value, bool | str | bytes) or value is None:
-        raise ValueError(f"{name}: must be a number, {what}, got {value!r}")
+        raise ValueError(f"{name}: must be a number, {what}, got {_short(value)}")
     try:
         return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number, {what}, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name}: must be a number, {what}, got {_short(value)}") from None
 
 
 def positive_int(value: object, name: str, *, allow_zero: bool = False) -> int:
@@ -79,5 +84,5 @@ def positive_int(value: object, name: str, *, allow_zero: bool = False) -> int:
     bound = 0 if allow_zero else 1
     v = _real(value, name, f"an integer >= {bound}")
     if not np.isfinite(v) or v != int(v) or v < bound:
-        raise ValueError(f"{name}: must be an integer >= {bound}, got {value!r}")
+        raise ValueError(f"{name}: must be an integer >= {bound}, got {_short(value)}")
     return int(v)
