@@ -345,3 +345,76 @@ def test_acceptance_100000_random_histories_and_positions_give_no_non_finite_out
             assert ok.all(), (t, f, np.flatnonzero(~ok)[:5])
         total += b * n_obst
     assert total >= 100_000
+
+
+# --- episodes always end --------------------------------------------------------------------
+
+
+class _Oscillating(pa.Planner):
+    """Steps 0.3 m towards the goal and back, for ever."""
+
+    def reset(self, info=None):
+        super().reset(info)
+        self._n = 0
+
+    def _plan(self, x, goal, histories, dt):
+        self._n += 1
+        d = (goal - x) / np.hypot(*(goal - x))
+        return x + (0.3 if self._n % 2 else -0.3) * d
+
+
+class _Standing(pa.Planner):
+    """|F| = 0 for ever: never moves."""
+
+    def _plan(self, x, goal, histories, dt):
+        return x.copy()
+
+
+class _Creeping(pa.Planner):
+    """Makes real progress (0.2 m per step), just too slowly to arrive in time."""
+
+    def _plan(self, x, goal, histories, dt):
+        return x + 0.2 * (goal - x) / np.hypot(*(goal - x))
+
+
+def _open_field(max_steps: int, stuck_time_s: float = 10.0, dt: float = 1.0) -> Scenario:
+    def tracks(seed: int) -> ObstacleTracks:
+        n = max_steps + 1
+        return ObstacleTracks(np.full((n, 1, 2), 50.0), np.ones((n, 1), bool), np.array([0.3]))
+
+    return Scenario("open", np.zeros(2), np.array([100.0, 0.0]), tracks, dt=dt,
+                    max_steps=max_steps, stuck_time_s=stuck_time_s)
+
+
+def test_an_oscillating_robot_is_stuck_after_the_documented_number_of_steps():
+    sc = _open_field(max_steps=10_000)
+    assert sc.stuck_steps == 10  # ceil(stuck_time_s / dt), at least 5
+    r = pa.simulate(sc, _Oscillating())
+    # its best distance improved once (step 1), then never again: stuck 10 steps later
+    assert (r.status, r.steps) == ("stuck", 11)
+
+
+def test_a_robot_that_never_moves_ends_the_episode_stuck_not_after_the_time_limit():
+    sc = _open_field(max_steps=10_000, stuck_time_s=2.0, dt=0.25)
+    assert sc.stuck_steps == 8
+    r = pa.simulate(sc, _Standing())
+    assert (r.status, r.steps, r.path_length) == ("stuck", 8, 0.0)
+
+
+def test_steady_slow_progress_is_not_stuck_and_the_time_limit_still_ends_it():
+    r = pa.simulate(_open_field(max_steps=60), _Creeping())
+    assert (r.status, r.steps) == ("timeout", 60)
+
+
+def test_every_suite_and_scenario_file_bounds_its_episodes():
+    from probavoid.bench import suite_episodes
+    from probavoid.scenarios.file import MAX_STEPS_LIMIT, parse_scenario
+
+    for spec in suite_episodes("paper", 1) + suite_episodes("crowd", 1):
+        assert 1 <= spec.scenario.max_steps <= 1000
+    big = parse_scenario({"robot": {"start": [0, 0], "goal": [1, 1]},
+                          "limits": {"max_steps": MAX_STEPS_LIMIT}})
+    assert big.scenario.max_steps == MAX_STEPS_LIMIT
+    with pytest.raises(ValueError, match="limits.max_steps"):
+        parse_scenario({"robot": {"start": [0, 0], "goal": [1, 1]},
+                        "limits": {"max_steps": MAX_STEPS_LIMIT + 1}})
