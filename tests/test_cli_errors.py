@@ -159,3 +159,30 @@ def test_the_installed_entry_point_prints_click_usage_errors_as_one_line():
     assert res.returncode == 2
     assert res.stderr.strip().splitlines() == [res.stderr.strip()]
     assert res.stderr.startswith("error: Invalid value for '--seed'")
+
+
+def test_scenario_schema_prints_the_json_schema():
+    import json
+
+    res = runner.invoke(app, ["scenario", "--schema"])
+    assert res.exit_code == 0
+    schema = json.loads(res.stdout)
+    assert schema["additionalProperties"] is False and "obstacles" in schema["properties"]
+
+
+def test_run_scenario_takes_the_files_planner_and_lets_the_command_line_override_it(
+    tmp_path: Path,
+):
+    import json
+
+    f = tmp_path / "scene.yaml"
+    f.write_text(GOOD.replace("planner: {name: paper}", "planner: {name: paper, "
+                              "params: {k: 3.0}}"))
+    base = json.loads(runner.invoke(app, ["run", "--scenario", str(f), "--json"]).stdout)
+    assert base["planner"] == "paper" and base["scenario"] == "scene"
+    same = json.loads(runner.invoke(app, ["run", "--scenario", str(f), "--json",
+                                          "--param", "k=3.0"]).stdout)
+    assert same == base
+    other = json.loads(runner.invoke(app, ["run", "--scenario", str(f), "--json",
+                                           "--planner", "straight"]).stdout)
+    assert other["planner"] == "straight" and other["collided"] is True
