@@ -379,7 +379,7 @@ def _encode(model: CalibratedModel, names: Sequence[str]) -> FloatArray:
 
 
 def _decode(theta: FloatArray, names: Sequence[str], base: CalibratedModel) -> CalibratedModel:
-    values: dict[str, float] = {}
+    values: dict[str, Any] = {}
     for name, v in zip(names, theta, strict=True):
         if name in _LOG_PARAMETERS:
             values[name] = math.exp(min(float(v), 50.0))
@@ -444,8 +444,11 @@ def fit_calibration(
     evals = 0
     value = math.inf
     for temp in (0.3, 0.1):
-        theta, value, n = nelder_mead(lambda t, tt=temp: objective(t, tt), theta,
-                                      max_evals=max_evals)
+
+        def at_temp(t: FloatArray, temp: float = temp) -> float:
+            return objective(t, temp)
+
+        theta, value, n = nelder_mead(at_temp, theta, max_evals=max_evals)
         evals += n
     fitted = _decode(theta, parameters, base)
     coverage: dict[str, dict[str, float]] = {}

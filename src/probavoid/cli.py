@@ -11,7 +11,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import Annotated, Any, NoReturn, cast
 
 import typer
 import typer.core
@@ -275,19 +275,40 @@ def predict(
     data: Annotated[Path, typer.Option(help="ETH/UCY-format file: frame id x y.")],
     window: Annotated[int, typer.Option(help="Movements in the region's statistics.")] = 5,
     k: Annotated[float, typer.Option(help="Mahalanobis radius of the region.")] = 2.0,
+    model: Annotated[
+        str, typer.Option(help="Region model: paper (eq 7-14, cov x h) | calibrated.")
+    ] = "paper",
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Write the calibration plot (coverage vs horizon, both models; PNG)."),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12) and region coverage."""
-    from probavoid.evaluate import evaluate_prediction
+    """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage
+    per horizon 1..12 and negative log-likelihood."""
+    from probavoid.calibration import MODELS, PredictionModel, evaluate_model
 
     try:
-        result = evaluate_prediction(data, window=window, k=k)
-    except ValueError as exc:
+        if model not in MODELS:
+            raise UsageError(f"--model: unknown name {model!r} (known: {', '.join(MODELS)})")
+        chosen = cast(PredictionModel, model)
+        result = evaluate_model(data, chosen, k=k, window=window)
+        if plot is not None:
+            from probavoid.calibration_plot import plot_calibration
+            from probavoid.plot import save
+
+            other: PredictionModel = "calibrated" if model == "paper" else "paper"
+            both: dict[str, Any] = {
+                model: result,
+                other: evaluate_model(data, other, k=k, window=window),
+            }
+            save(plot_calibration(both, title=f"Calibration on {data.name}"), plot)
+    except (ValueError, OSError) as exc:
         _fail(str(exc))
     if as_json:
         _print_json(result)
         return
-    table = Table(title=f"Prediction on {data.name} ({result['windows']} windows)")
+    table = Table(title=f"Prediction on {data.name} ({result['windows']} windows, {model} model)")
     table.add_column("metric")
     table.add_column("value", justify="right")
     table.add_row("ADE [m]", f"{result['ade']:.3f}")
@@ -295,7 +316,63 @@ def predict(
     for h, cov in result["coverage"].items():
         table.add_row(f"coverage h={h}", f"{cov:.3f}")
     table.add_row("nominal", f"{result['nominal']:.3f}")
+    nll = result["nll"]
+    table.add_row("NLL [nats]", f"{nll:.3f}" if math.isfinite(nll) else "inf (singular regions)")
+    table.add_row("singular regions", f"{result['singular_fraction']:.3f}")
     out.print(table)
+    if plot is not None:
+        out.print(f"calibration plot written to {plot}")
+
+
+@app.command()
+def fit(
+    data: Annotated[
+        list[Path] | None,
+        typer.Option(help="ETH/UCY file(s) to fit on (default: the development scenes)."),
+    ] = None,
+    k: Annotated[float, typer.Option(help="Mahalanobis radius to calibrate.")] = 2.0,
+    max_evals: Annotated[int, typer.Option(help="Objective evaluations per pass.")] = 4000,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Fit the calibrated region model (noise floor, growth over the horizon) on the
+    development scenes. The printed values are the defaults of
+    ``probavoid.calibration.CalibratedModel``; paste them there to change them."""
+    from probavoid.calibration import fit_calibration
+    from probavoid.data.ethucy import default_data_files
+
+    try:
+        files = list(data) if data else default_data_files()
+        if not files:
+            raise UsageError("--data: no files given and none found in the default data dir")
+        if max_evals < 10:
+            raise UsageError(f"--max-evals: must be >= 10, got {max_evals}")
+        result = fit_calibration(files, k=k, max_evals=max_evals)
+    except ValueError as exc:
+        _fail(str(exc))
+    obj = {
+        "files": result.files,
+        "model": result.model.to_dict(),
+        "objective": result.objective,
+        "evaluations": result.evaluations,
+        "coverage": result.coverage,
+        "nominal": 1.0 - math.exp(-(k**2) / 2.0),
+    }
+    if as_json:
+        _print_json(obj)
+        return
+    table = Table(title="Fitted CalibratedModel")
+    table.add_column("parameter")
+    table.add_column("value", justify="right")
+    for name, value in result.model.to_dict().items():
+        table.add_row(name, f"{value:.6g}")
+    out.print(table)
+    cov_table = Table(title=f"Coverage after the fit (nominal {obj['nominal']:.3f})")
+    cov_table.add_column("scene")
+    for h in ("1", "4", "8", "12"):
+        cov_table.add_column(f"h={h}", justify="right")
+    for name, cov in result.coverage.items():
+        cov_table.add_row(name, *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")))
+    out.print(cov_table)
 
 
 def _split_planners(text: str) -> list[str]:

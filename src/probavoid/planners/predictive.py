@@ -68,7 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 from probavoid._checks import positive
 from probavoid.calibration import CalibratedModel, calibrated_covariance
 from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
-from probavoid.prediction import last_velocity, movement_statistics
+from probavoid.prediction import movement_statistics
 from probavoid.region import principal_axes
 
 __all__ = [
@@ -220,15 +220,16 @@ class PredictivePlanner(Planner):
     parameters: ClassVar[tuple[str, ...]] = (
         "horizon_s", "k", "k_safe", "margin", "influence", "tau", "gain", "smooth",
         "headings", "speeds", "substeps", "detect_s", "escape_s", "escape_deg", "stuck_s",
-        "progress_m", "oscillation_ratio", "reach_cap", "reach_margin", "min_speed", "model", "window", "inflate", "lookahead",
+        "progress_m", "oscillation_ratio", "velocity_window", "unknown_speed", "reach_cap",
+        "reach_margin", "min_speed", "model", "window", "inflate", "lookahead",
         "time_weight", "calibrated", "bounded", "escape", "speed_modulation", "safety",
     )  # fmt: skip
 
     def __init__(
         self,
         horizon_s: float = 3.0,
-        k: float = 2.0,
-        k_safe: float = 3.0,
+        k: float = 1.5,
+        k_safe: float = 2.0,
         margin: float = 0.05,
         influence: float = 0.5,
         tau: float = 1.5,
@@ -243,6 +244,8 @@ class PredictivePlanner(Planner):
         stuck_s: float = 9.0,
         progress_m: float = 0.1,
         oscillation_ratio: float = 0.25,
+        velocity_window: int = 1,
+        unknown_speed: float = 1.5,
         reach_cap: bool = True,
         reach_margin: float = 0.2,
         min_speed: float = 0.3,
@@ -279,6 +282,12 @@ class PredictivePlanner(Planner):
         self.stuck_s = positive(stuck_s, "stuck_s")
         self.progress_m = positive(progress_m, "progress_m")
         self.oscillation_ratio = positive(oscillation_ratio, "oscillation_ratio", allow_zero=True)
+        if int(velocity_window) != velocity_window or velocity_window < 1:
+            raise ValueError(
+                f"velocity_window: must be a positive integer, got {velocity_window!r}"
+            )
+        self.velocity_window = int(velocity_window)
+        self.unknown_speed = positive(unknown_speed, "unknown_speed", allow_zero=True)
         self.reach_cap = bool(reach_cap)
         self.reach_margin = positive(reach_margin, "reach_margin", allow_zero=True)
         self.min_speed = positive(min_speed, "min_speed", allow_zero=True)
@@ -340,7 +349,9 @@ class PredictivePlanner(Planner):
         top = np.empty(n)
         for idx, stacked in group_histories(histories):
             pos[idx] = stacked[:, -1]
-            vel[idx] = last_velocity(stacked)
+            recent = stacked[:, -(self.velocity_window + 1) :]
+            span = recent.shape[1] - 1
+            vel[idx] = (recent[:, -1] - recent[:, 0]) / span if span > 0 else 0.0
             if self.calibrated:
                 cov[idx] = calibrated_covariance(stacked, hs, dt, self.model)
             else:
@@ -349,7 +360,10 @@ class PredictivePlanner(Planner):
             if stacked.shape[1] >= 2:
                 top[idx] = np.hypot(*np.diff(stacked, axis=1).T).max(axis=0)
             else:
-                top[idx] = 0.0
+                # Seen once: its velocity is unknown, it may walk off in any direction.
+                spread = self.unknown_speed * hs * dt / self.k
+                cov[idx] = cov[idx] + (spread**2)[None, :, None, None] * np.eye(2)
+                top[idx] = self.unknown_speed * dt
         if self.reach_cap:
             # No obstacle gets farther in h steps than h times its fastest observed step.
             top = np.maximum(top, self.min_speed * dt) * (1.0 + self.reach_margin)
