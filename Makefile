@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: install demo test lint bench results clean
+.PHONY: install demo test lint bench results ablation clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	MPLBACKEND=Agg $(PY) benchmarks/run.py --out $(OUT)/bench
+
+## Ablation of the predictive planner (each ingredient off in turn) -> $(OUT)/ablation
+ablation: $(STAMP)
+	MPLBACKEND=Agg $(PY) tools/ablation.py --out $(OUT)/ablation
 
 ## Regenerate the README's result sections from fresh runs
 results: $(STAMP)

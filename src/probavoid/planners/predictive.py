@@ -241,7 +241,7 @@ class PredictivePlanner(Planner):
         detect_s: float = 4.0,
         escape_s: float = 3.0,
         escape_deg: float = 75.0,
-        stuck_s: float = 9.0,
+        stuck_s: float = 8.0,
         progress_m: float = 0.1,
         oscillation_ratio: float = 0.25,
         velocity_window: int = 1,
@@ -497,11 +497,11 @@ class PredictivePlanner(Planner):
             return
         if not self.escape or self.status == "stuck":
             return
-        if self.status == "escaping" and now < self._escape_until:
-            return
         idle = now - self._best_t
         if idle >= self.stuck_s:
             self.status = "stuck"
+            return
+        if self.status == "escaping" and now < self._escape_until:
             return
         if idle >= self.detect_s or self._oscillating(now):
             self.status = "escaping"

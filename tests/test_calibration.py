@@ -1,0 +1,161 @@
+"""The calibrated region model: formula, fit, evaluation, CLI (fit, predict --model)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from probavoid.calibration import (
+    CalibratedModel,
+    calibrated_covariance,
+    calibrated_region,
+    evaluate_model,
+    fit_calibration,
+    gaussian_nll,
+    nelder_mead,
+)
+from probavoid.cli import app
+
+
+def write_file(tmp_path: Path, seed: int = 0, peds: int = 12, frames: int = 40) -> Path:
+    """Pedestrians walking at 1.2 m/s with random heading drift and 2 cm annotation noise."""
+    rng = np.random.default_rng(seed)
+    lines = []
+    for pid in range(peds):
+        heading = rng.uniform(0, 2 * np.pi)
+        p = rng.uniform(-5, 5, 2)
+        for f in range(frames):
+            heading += rng.normal(0, 0.08)
+            p = p + 0.48 * np.array([np.cos(heading), np.sin(heading)])
+            q = p + rng.normal(0, 0.02, 2)
+            lines.append(f"{10 * f}\t{pid}.0\t{q[0]:.4f}\t{q[1]:.4f}")
+    path = tmp_path / f"synthetic{seed}.txt"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_static_obstacle_gets_floor_and_growth_only() -> None:
+    m = CalibratedModel(floor=0.05, growth=0.1, growth_power=2.0)
+    cov = calibrated_covariance(np.zeros((1, 2)), [1, 2], dt=0.5, model=m)
+    expected = [0.05**2 + 0.01 * t**2 for t in (0.5, 1.0)]
+    np.testing.assert_allclose(cov[:, 0, 0], expected)
+    np.testing.assert_allclose(cov[:, 0, 1], 0.0)
+
+
+def test_speed_term_is_along_the_heading() -> None:
+    m = CalibratedModel(floor=0.0, noise_gain=0.0, growth=0.0, accel_gain=0.0,
+                        speed_gain=0.1, speed_power=2.0, speed_time_power=2.0, cross_ratio=0.25)
+    hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])  # 1 m/s along x, dt = 1
+    cov = calibrated_covariance(hist, 3, dt=1.0, model=m)
+    along = 0.01 * 1.0 * 9.0
+    np.testing.assert_allclose(cov, [[along, 0.0], [0.0, 0.25 * along]], atol=1e-15)
+
+
+def test_noise_term_follows_second_differences() -> None:
+    m = CalibratedModel(floor=0.0, noise_gain=1.0, noise_power=2.0, speed_gain=0.0,
+                        growth=0.0, accel_gain=0.0)
+    hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.2], [3.0, 0.0]])
+    # second differences (0, 0.2), (0, -0.4): second moment yy = (0.04 + 0.16) / 2 = 0.1
+    cov = calibrated_covariance(hist, 2, dt=1.0, model=m)
+    np.testing.assert_allclose(cov, [[0.0, 0.0], [0.0, 0.4]], atol=1e-15)
+
+
+def test_covariance_batches_and_is_positive_definite() -> None:
+    rng = np.random.default_rng(1)
+    hist = rng.normal(size=(3, 4, 9, 2)).cumsum(axis=-2)
+    cov = calibrated_covariance(hist, np.arange(1, 13), dt=0.4)
+    assert cov.shape == (3, 4, 12, 2, 2)
+    assert np.all(np.linalg.eigvalsh(cov) > 0)
+    single = calibrated_covariance(hist[1, 2], np.arange(1, 13), dt=0.4)
+    np.testing.assert_allclose(cov[1, 2], single)
+
+
+def test_region_is_centred_on_eq_1() -> None:
+    hist = np.array([[0.0, 0.0], [0.4, 0.1]])
+    r = calibrated_region(hist, horizon=3, dt=0.4)
+    np.testing.assert_allclose(r.mean, [1.6, 0.4])
+    assert r.k == 2.0
+
+
+def test_bad_horizon_and_dt_are_named() -> None:
+    with pytest.raises(ValueError, match="horizons"):
+        calibrated_covariance(np.zeros((3, 2)), [0], dt=0.4)
+    with pytest.raises(ValueError, match="dt"):
+        calibrated_covariance(np.zeros((3, 2)), [1], dt=-1.0)
+    with pytest.raises(ValueError, match="floor"):
+        CalibratedModel(floor=-1.0)
+
+
+def test_nll_is_infinite_only_for_singular_covariances() -> None:
+    nll = gaussian_nll(np.array([[0.0, 0.0], [1.0, 0.0]]), np.stack([np.eye(2), np.zeros((2, 2))]))
+    assert nll[0] == pytest.approx(math.log(2 * math.pi))
+    assert nll[1] == math.inf
+
+
+def test_nelder_mead_finds_a_quadratic_minimum() -> None:
+    x, fx, evals = nelder_mead(lambda p: float(np.sum((p - [1.0, -2.0]) ** 2)), [0.0, 0.0])
+    np.testing.assert_allclose(x, [1.0, -2.0], atol=1e-4)
+    assert fx < 1e-8 and evals > 0
+
+
+def test_fit_improves_calibration_on_synthetic_walkers(tmp_path: Path) -> None:
+    path = write_file(tmp_path)
+    start = CalibratedModel(noise_gain=0.01, speed_gain=0.01, growth=0.001, accel_gain=0.0)
+    res = fit_calibration([path], start=start, parameters=("noise_gain", "speed_gain"),
+                          max_evals=150)
+    nominal = 1 - math.exp(-2)
+    before = evaluate_model(path, "calibrated", calibration=start)["coverage"]
+    after = res.coverage["synthetic0"]
+    gap_before = max(abs(before[h] - nominal) for h in before)
+    gap_after = max(abs(after[h] - nominal) for h in after)
+    assert gap_after < gap_before
+    assert gap_after < 0.1
+
+
+def test_fit_rejects_unknown_parameters(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="cannot fit"):
+        fit_calibration([write_file(tmp_path)], parameters=("nope",))
+
+
+def test_paper_model_keeps_the_reference_coverage(tmp_path: Path) -> None:
+    from probavoid.evaluate import evaluate_prediction
+
+    path = write_file(tmp_path)
+    paper = evaluate_model(path, "paper")
+    assert paper["coverage"] == evaluate_prediction(path)["coverage"]
+    cal = evaluate_model(path, "calibrated")
+    assert cal["ade"] == paper["ade"] and cal["fde"] == paper["fde"]
+    assert set(cal["coverage"]) == {str(h) for h in range(1, 13)}
+    assert math.isfinite(cal["nll"]) and cal["singular_fraction"] == 0.0
+
+
+def test_cli_predict_model_json_and_plot(tmp_path: Path) -> None:
+    path = write_file(tmp_path)
+    png = tmp_path / "cal.png"
+    res = CliRunner().invoke(
+        app, ["predict", "--data", str(path), "--model", "calibrated", "--json", "--plot", str(png)]
+    )
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert obj["model"] == "calibrated" and "nll" in obj and "12" in obj["coverage"]
+    assert png.stat().st_size > 1000
+
+
+def test_cli_predict_unknown_model_is_one_line(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["predict", "--data", str(write_file(tmp_path)), "--model", "x"])
+    assert res.exit_code == 2
+    assert "--model" in res.output and "Traceback" not in res.output
+
+
+def test_cli_fit_prints_the_model(tmp_path: Path) -> None:
+    path = write_file(tmp_path)
+    res = CliRunner().invoke(app, ["fit", "--data", str(path), "--max-evals", "40", "--json"])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert set(obj["model"]) >= {"floor", "noise_gain", "speed_gain", "growth"}
+    assert "synthetic0" in obj["coverage"]

@@ -1,0 +1,152 @@
+"""The predictive planner: bounded field, look-ahead, sizes, escape, explicit stuck."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import probavoid as pa
+from probavoid.planners.base import EpisodeInfo
+from probavoid.planners.predictive import (
+    PredictivePlanner,
+    bounded_repulsion,
+    inflated_shape,
+    radial_clearance,
+)
+from probavoid.sim.scenario import ObstacleTracks, Scenario
+
+
+def scenario_with(positions: np.ndarray, goal=(10.0, 0.0), steps: int = 60) -> Scenario:
+    """Robot from the origin to ``goal`` at 0.5 m/s, dt = 1, obstacles on given tracks."""
+    pos = np.asarray(positions, dtype=float)
+    tracks = ObstacleTracks(pos, np.ones(pos.shape[:2], bool), np.full(pos.shape[1], 0.3))
+    return Scenario(
+        name="test", start=np.zeros(2), goal=np.array(goal), obstacles=lambda seed: tracks,
+        robot_radius=0.3, robot_speed=0.5, dt=1.0, max_steps=steps,
+    )
+
+
+def test_inflated_shape_is_exact_for_circles() -> None:
+    q = inflated_shape(np.eye(2) * 0.25, k=2.0, radius=0.6)  # radius 1.0 + 0.6
+    np.testing.assert_allclose(q, np.eye(2) * 1.6**2, atol=1e-7)
+
+
+def test_inflated_shape_contains_the_minkowski_sum_of_a_segment() -> None:
+    cov = np.array([[1.0, 0.0], [0.0, 0.0]])  # k = 1: segment of half-length 1
+    q_inv = np.linalg.inv(inflated_shape(cov, 1.0, 0.5))
+    ang = np.linspace(0, 2 * np.pi, 64)
+    for x0 in np.linspace(-1, 1, 9):  # the stadium's boundary
+        pts = np.stack([x0 + 0.5 * np.cos(ang), 0.5 * np.sin(ang)], -1)
+        m2 = np.einsum("ni,ij,nj->n", pts, q_inv, pts)
+        assert np.all(m2 <= 1.0 + 1e-9)
+
+
+def test_radial_clearance_of_a_circle() -> None:
+    q_inv = np.eye(2) / 4.0  # circle of radius 2
+    d, m = radial_clearance(np.array([[3.0, 0.0], [0.0, 1.0], [0.0, 0.0]]), q_inv)
+    np.testing.assert_allclose(d, [1.0, -1.0, -2.0])
+    np.testing.assert_allclose(m, [1.5, 0.5, 0.0])
+
+
+def test_repulsion_is_bounded_and_finite() -> None:
+    d = np.array([-10.0, -0.1, 0.0, 0.2, 0.5, 3.0, 1e9])
+    phi = bounded_repulsion(d, influence=0.5, radius=0.6)
+    assert np.all(np.isfinite(phi)) and phi.min() >= 0.0 and phi.max() <= 2.0
+    assert phi[-2] == 0.0 and phi[2] == 1.0
+    unbounded = bounded_repulsion(d, influence=0.5, radius=0.6, bounded=False)
+    assert np.all(np.isfinite(unbounded)) and unbounded.max() > 100
+
+
+def planner(**kw: object) -> PredictivePlanner:
+    p = pa.make_planner("predictive", **kw)
+    assert isinstance(p, PredictivePlanner)
+    p.reset(EpisodeInfo(dt=1.0, speed=0.5, robot_radius=0.3, obstacle_radius=0.3))
+    return p
+
+
+@pytest.mark.parametrize(
+    "histories",
+    [
+        [],
+        [np.zeros((1, 2))],  # seen once, on the robot
+        [np.zeros((6, 2))],  # standing exactly on the robot
+        [np.array([[1.0, 0.0], [0.5, 0.0], [0.0, 0.0]])],  # arriving onto the robot
+        [np.full((5, 2), 1e-9)] * 3,
+        list(np.random.default_rng(0).normal(size=(50, 7, 2)).cumsum(axis=1)),  # a crowd
+    ],
+)
+def test_step_is_finite_and_never_longer_than_v_dt(histories: list[np.ndarray]) -> None:
+    p = planner()
+    x = np.zeros(2)
+    for _ in range(3):
+        nxt = p.plan(x, np.array([5.0, 0.0]), histories)
+        assert nxt.shape == (2,) and np.all(np.isfinite(nxt))
+        assert np.hypot(*(nxt - x)) <= 0.5 + 1e-12
+        x = nxt
+
+
+def test_every_ablation_switch_plans_finitely() -> None:
+    hist = [np.array([[3.0, 1.0], [2.5, 0.8], [2.0, 0.6]])]
+    for flag in ("inflate", "lookahead", "time_weight", "calibrated", "bounded", "escape",
+                 "speed_modulation", "safety", "reach_cap"):
+        nxt = planner(**{flag: False}).plan(np.zeros(2), np.array([5.0, 0.0]), hist)
+        assert np.all(np.isfinite(nxt))
+
+
+def test_waits_for_a_crossing_obstacle_instead_of_detouring() -> None:
+    # An obstacle crosses the robot's line at x = 3 when the robot would be there.
+    t = np.arange(61.0)
+    obs = np.stack([np.full_like(t, 3.0), -3.0 + 0.5 * t], -1)[:, None, :]
+    res = pa.simulate(scenario_with(obs), planner(), seed=0)
+    assert res.status == "success"
+    assert res.min_clearance > 0
+    assert res.path_length < 1.1 * 10.0
+
+
+def test_symmetric_head_on_encounter_is_passed() -> None:
+    t = np.arange(61.0)
+    obs = np.stack([10.0 - 0.5 * t, np.zeros_like(t)], -1)[:, None, :]  # exactly head-on
+    res = pa.simulate(scenario_with(obs, goal=(10.0, 0.0)), planner(), seed=0)
+    assert res.status == "success" and res.min_clearance > 0
+
+
+def test_obstacle_between_robot_and_goal_is_walked_around() -> None:
+    obs = np.tile(np.array([[5.0, 0.0]]), (61, 1, 1))  # static, on the straight line
+    res = pa.simulate(scenario_with(obs), planner(), seed=0)
+    assert res.status == "success" and res.min_clearance > 0
+
+
+def test_unreachable_goal_is_reported_stuck() -> None:
+    # The goal sits inside a standing obstacle: escaping cannot help.
+    obs = np.tile(np.array([[6.0, 0.0]]), (61, 1, 1))
+    p = planner()
+    res = pa.simulate(scenario_with(obs, goal=(6.0, 0.1)), p, seed=0)
+    assert res.status == "stuck"
+    assert p.stuck and p.escapes >= 1
+    assert res.min_clearance > 0
+
+
+def test_many_obstacles_do_not_freeze_the_robot_in_a_free_corridor() -> None:
+    # Twenty standing obstacles in two walls beside a 2 m wide corridor: the forces of
+    # eq (19) would cancel; the robot must still drive through.
+    xs = np.linspace(1.0, 9.0, 10)
+    walls = np.concatenate([np.stack([xs, np.full(10, 1.2)], -1),
+                            np.stack([xs, np.full(10, -1.2)], -1)])
+    res = pa.simulate(scenario_with(np.tile(walls, (61, 1, 1))), planner(), seed=0)
+    assert res.status == "success" and res.min_clearance > 0
+    assert res.path_length < 1.15 * 10.0
+
+
+def test_paper_linear_pattern_is_avoided_with_a_short_path() -> None:
+    res = pa.simulate(pa.paper_scenario("linear"), "predictive", seed=0)
+    assert res.status == "success" and res.min_clearance > 0
+    assert res.path_length <= 1.15 * np.hypot(10, 10)
+
+
+def test_bad_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="speeds"):
+        pa.make_planner("predictive", speeds="0,2")
+    with pytest.raises(ValueError, match="headings"):
+        pa.make_planner("predictive", headings=2)
+    with pytest.raises(ValueError, match="horizon_s"):
+        pa.make_planner("predictive", horizon_s=-1)
