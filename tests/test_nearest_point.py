@@ -18,24 +18,32 @@ def _cov(a: float, b: float, angle: float) -> np.ndarray:
 
 
 def _brute_force(x, mu, a, b, angle, k, n=4000):
-    """Dense sampling of the boundary, then a ternary-search refinement around the best
-    sample: an implementation independent of the Newton solve."""
+    """Dense sampling of the boundary, then a bisection on the sign of the derivative of
+    the squared distance around the best sample: an implementation independent of the
+    Newton solve. (Bisecting on the derivative, not comparing distances, keeps the
+    reference accurate where the distance is flat: comparing distances resolves the
+    position only to ~sqrt(eps).)"""
     c, s = np.cos(angle), np.sin(angle)
 
     def point(t):
         px, py = k * a * np.cos(t), k * b * np.sin(t)
         return mu + np.stack([c * px - s * py, s * px + c * py], axis=-1)
 
+    def slope(t):  # d/dt |point(t) - x|^2 / 2
+        dx, dy = -k * a * np.sin(t), k * b * np.cos(t)
+        tangent = np.array([c * dx - s * dy, s * dx + c * dy])
+        return float(np.dot(point(t) - x, tangent))
+
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     d = np.linalg.norm(point(t) - x, axis=-1)
     i = int(np.argmin(d))
     lo, hi = t[i] - 2 * np.pi / n, t[i] + 2 * np.pi / n
     for _ in range(200):
-        m1, m2 = lo + (hi - lo) / 3, hi - (hi - lo) / 3
-        if np.linalg.norm(point(m1) - x) < np.linalg.norm(point(m2) - x):
-            hi = m2
+        mid = 0.5 * (lo + hi)
+        if slope(mid) > 0:
+            hi = mid
         else:
-            lo = m1
+            lo = mid
     return point(0.5 * (lo + hi))
 
 

@@ -12,7 +12,14 @@ from probavoid.planners import EpisodeInfo, Planner, available_planners, make_pl
 from probavoid.prediction import last_velocity, movement_statistics, predict_mean
 from probavoid.region import PredictionRegion, nearest_point_on_ellipse, pdf, predict_region
 from probavoid.scenarios import PATTERNS, paper_scenario
-from probavoid.sim import EpisodeResult, ObstacleTracks, Scenario, simulate
+from probavoid.sim import (
+    EpisodeResult,
+    ObstacleTracks,
+    Scenario,
+    run_study,
+    simulate,
+    simulate_batch,
+)
 
 __version__ = "0.1.0"
 
@@ -37,5 +44,7 @@ __all__ = [
     "policy",
     "predict_mean",
     "predict_region",
+    "run_study",
     "simulate",
+    "simulate_batch",
 ]

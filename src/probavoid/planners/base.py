@@ -10,6 +10,7 @@ position histories — and returns the robot's next position. Planners are built
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar, cast
@@ -17,7 +18,8 @@ from typing import Any, ClassVar, TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import as_history, as_points, positive
+from probavoid._checks import as_float_array, as_history, as_points, positive
+from probavoid.kernel import FieldKernel, plan_histories, plan_windows
 
 __all__ = [
     "EpisodeInfo",
@@ -26,6 +28,7 @@ __all__ = [
     "make_planner",
     "available_planners",
     "group_histories",
+    "pack_histories",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -75,6 +78,18 @@ class Planner:
         histories : (N, T, 2) array, or a list of N arrays (T_i, 2), oldest first.
         dt : observation interval; defaults to the episode's.
         """
+        spec = self.kernel()
+        if spec is not None and _is_fast(x, goal, histories, dt):
+            # Float arrays of the right shapes: the kernel checks finiteness itself; if
+            # something is not finite, the checks below name it.
+            hist = cast(FloatArray, histories)
+            step_dt = self.info.dt if dt is None else cast(float, dt)
+            lengths = np.full(hist.shape[0], hist.shape[1], dtype=np.int64)
+            out = plan_histories(spec, cast(FloatArray, x), cast(FloatArray, goal),
+                                 np.ascontiguousarray(hist), lengths,
+                                 self._kernel_reach(spec, step_dt))
+            if not isinstance(out, str):
+                return out
         xq = as_points(x, "x")
         g = as_points(goal, "goal")
         if xq.shape != (2,) or g.shape != (2,):
@@ -86,6 +101,91 @@ class Planner:
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
         raise NotImplementedError
+
+    # --- the vectorised path of the stateless planners ----------------------------------
+
+    def kernel(self) -> FieldKernel | None:
+        """What this planner computes, for the fused kernel (:mod:`probavoid.kernel`), or
+        ``None`` when it keeps state per episode or is not a potential-field planner.
+
+        Planners with a kernel plan many episodes in one call (:meth:`plan_batch`, and the
+        batch engine :func:`probavoid.sim.simulate_batch`); the others are run one
+        instance per episode through :meth:`plan`. ``kernel().v is None`` means the step
+        follows each episode's robot speed.
+        """
+        return None
+
+    def episode_speed(self) -> float:
+        """The robot speed (m/s) this planner steps at in the current episode."""
+        return self.info.speed
+
+    def _kernel_reach(self, spec: FieldKernel, dt: float) -> float:
+        return float((self.episode_speed() if spec.v is None else spec.v) * dt)
+
+    def plan_batch(
+        self,
+        x: ArrayLike,
+        goal: ArrayLike,
+        hist: ArrayLike,
+        valid: ArrayLike,
+        dt: float | None = None,
+        speed: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Plan ``E`` independent robots at once (planners with a :meth:`kernel` only).
+
+        Parameters
+        ----------
+        x, goal : (E, 2) robot positions and goals, metres.
+        hist : (E, N, H, 2) obstacle histories, oldest first, padded at the front.
+        valid : (E, N, H) bool, the observed positions: per row a suffix (an obstacle seen
+            since it last appeared; all False: absent).
+        dt : observation interval; defaults to the episode's.
+        speed : (E,) or scalar robot speeds, m/s; defaults to :meth:`episode_speed`
+            (a planner built with an explicit ``v`` always uses that).
+
+        Returns
+        -------
+        (E, 2) next positions, equal to :meth:`plan` for each robot.
+        """
+        spec = self.kernel()
+        if spec is None:
+            raise NotImplementedError(
+                f"planner {self.name!r}: no batch kernel (it keeps state per episode); "
+                "call plan() once per episode"
+            )
+        xq = as_points(x, "x")
+        g = as_points(goal, "goal")
+        if xq.ndim != 2 or g.shape != xq.shape:
+            raise ValueError(f"x and goal: expected shape (E, 2), got {xq.shape} and {g.shape}")
+        h = as_float_array(hist, "hist")
+        if h.ndim != 4 or h.shape[0] != xq.shape[0] or h.shape[-1] != 2:
+            raise ValueError(f"hist: expected shape (E={xq.shape[0]}, N, H, 2), got {h.shape}")
+        v = np.asarray(valid)
+        if v.dtype != bool or v.shape != h.shape[:-1]:
+            raise ValueError(f"valid: expected a bool array of shape {h.shape[:-1]}")
+        count = v.sum(axis=-1)
+        if not np.array_equal(v, np.arange(h.shape[2]) >= h.shape[2] - count[..., None]):
+            raise ValueError("valid: each row must be a suffix (the most recent positions)")
+        if not np.all(np.isfinite(h[v])):
+            raise ValueError("hist: contains NaN or infinite values where valid")
+        step_dt = self.info.dt if dt is None else positive(dt, "dt")
+        s = as_float_array(self.episode_speed() if speed is None else speed, "speed")
+        if s.shape not in ((), (xq.shape[0],)) or not np.all(np.isfinite(s)) or np.any(s <= 0):
+            raise ValueError(f"speed: expected positive speeds, scalar or ({xq.shape[0]},)")
+        reach = spec.reach(np.broadcast_to(s, (xq.shape[0],)), step_dt)
+        return plan_windows(spec, xq, g, h, count, reach)
+
+
+def _is_fast(x: object, goal: object, histories: object, dt: object) -> bool:
+    """Inputs that need no conversion: float64 arrays ``(2,)``, ``(2,)``, ``(N, T>=1, 2)``
+    and ``dt`` a positive finite float or None."""
+    return (
+        type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (2,)
+        and type(goal) is np.ndarray and goal.dtype == np.float64 and goal.shape == (2,)
+        and type(histories) is np.ndarray and histories.dtype == np.float64
+        and histories.ndim == 3 and histories.shape[1] >= 1 and histories.shape[2] == 2
+        and (dt is None or (type(dt) is float and 0.0 < dt < math.inf))
+    )
 
 
 def _as_history_list(histories: Histories) -> list[FloatArray]:
@@ -100,6 +200,20 @@ def _as_history_list(histories: Histories) -> list[FloatArray]:
         return list(arr)
     items = cast(Sequence[ArrayLike], histories)
     return [as_history(h, f"histories[{i}]") for i, h in enumerate(items)]
+
+
+def pack_histories(histories: list[FloatArray]) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Histories of different lengths as one ``(N, T_max, 2)`` array, zero-padded at the
+    front, and their lengths ``(N,)`` (the kernel's layout, :mod:`probavoid.kernel`)."""
+    n = len(histories)
+    lengths = np.fromiter((h.shape[0] for h in histories), dtype=np.int64, count=n)
+    t_max = int(lengths.max()) if n else 1
+    if n and np.all(lengths == t_max):
+        return np.ascontiguousarray(np.stack(histories)), lengths
+    packed = np.zeros((n, t_max, 2))
+    for i, h in enumerate(histories):
+        packed[i, t_max - h.shape[0] :] = h
+    return packed, lengths
 
 
 def group_histories(histories: list[FloatArray]) -> list[tuple[NDArray[np.intp], FloatArray]]:

@@ -8,14 +8,21 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from probavoid._checks import positive, positive_int
 from probavoid.field import PotentialField, Repulsion
-from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
+from probavoid.kernel import FieldKernel, Mode, plan_histories
+from probavoid.planners.base import (
+    EpisodeInfo,
+    Planner,
+    group_histories,
+    pack_histories,
+    register_planner,
+)
 from probavoid.prediction import last_velocity
 from probavoid.region import PredictionRegion, predict_region
 
@@ -44,6 +51,14 @@ class StraightPlanner(Planner):
     def __init__(self, v: float | None = None) -> None:
         super().__init__()
         self.v = None if v is None else positive(v, "v")
+        self._kernel: tuple[float | None, FieldKernel] | None = None
+
+    def kernel(self) -> FieldKernel | None:
+        if type(self) is not StraightPlanner:
+            return None  # a subclass may plan differently
+        if self._kernel is None or self._kernel[0] != self.v:
+            self._kernel = (self.v, FieldKernel("straight", v=self.v))
+        return self._kernel[1]
 
     def _plan(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
@@ -68,6 +83,7 @@ class _FieldPlanner(Planner):
         super().__init__()
         self._v_given = v
         self.field = PotentialField(c1, c2, p0, 0.5 if v is None else v, repulsion, d_min)
+        self._kernel: tuple[object, FieldKernel] | None = None
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
@@ -78,10 +94,30 @@ class _FieldPlanner(Planner):
     def regions(self, histories: list[FloatArray]) -> PredictionRegion | None:
         raise NotImplementedError
 
+    def episode_speed(self) -> float:
+        return self.field.v
+
+    def _field_kernel(self, mode: Mode, key: object, **region: Any) -> FieldKernel:
+        """The kernel of this field (cached while the field and ``key`` stay the same)."""
+        cached = self._kernel
+        if cached is None or cached[0] != (id(self.field), key):
+            f = self.field
+            v = None if self._v_given is None else f.v
+            spec = FieldKernel(mode, f.c1, f.c2, f.p0, f.d_min, f.repulsion, v=v, **region)
+            cached = self._kernel = ((id(self.field), key), spec)
+        return cached[1]
+
     def _plan(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
-        return self.field.step(x, goal, self.regions(histories), dt)
+        spec = self.kernel()
+        if spec is None:
+            return self.field.step(x, goal, self.regions(histories), dt)
+        hist, lengths = pack_histories(histories)
+        out = plan_histories(spec, x, goal, hist, lengths, self._kernel_reach(spec, dt))
+        if isinstance(out, str):  # plan() checked the inputs; a caller of _plan did not
+            raise ValueError(f"{out}: contains NaN or infinite values")
+        return out
 
 
 def paper_regions(histories: list[FloatArray], window: int, k: float) -> PredictionRegion | None:
@@ -105,6 +141,11 @@ class APFPlanner(_FieldPlanner):
     ``X_d`` is the obstacle's observed position."""
 
     parameters: ClassVar[tuple[str, ...]] = _FIELD_PARAMS
+
+    def kernel(self) -> FieldKernel | None:
+        if type(self) is not APFPlanner:
+            return None  # a subclass may plan differently
+        return self._field_kernel("apf", None)
 
     def regions(self, histories: list[FloatArray]) -> PredictionRegion | None:
         if not histories:
@@ -139,6 +180,11 @@ class PaperPlanner(_FieldPlanner):
         super().__init__(c1, c2, p0, v, repulsion, d_min)
         self.window = positive_int(window, "window")
         self.k = positive(k, "k", allow_zero=True)
+
+    def kernel(self) -> FieldKernel | None:
+        if type(self) is not PaperPlanner:
+            return None  # a subclass may plan differently
+        return self._field_kernel("paper", (self.window, self.k), window=self.window, k=self.k)
 
     def regions(self, histories: list[FloatArray]) -> PredictionRegion | None:
         return paper_regions(histories, self.window, self.k)

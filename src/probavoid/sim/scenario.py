@@ -8,7 +8,7 @@ replayed), so a seeded episode's obstacle motion is generated up front as
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from probavoid._checks import as_points, positive
 
-__all__ = ["ObstacleTracks", "Scenario"]
+__all__ = ["BatchTracks", "ObstacleTracks", "Scenario"]
 
 FloatArray = NDArray[np.float64]
 
@@ -62,6 +62,77 @@ class ObstacleTracks:
 
 
 @dataclass(frozen=True)
+class BatchTracks:
+    """The obstacle motion of ``E`` episodes at once, padded to common sizes.
+
+    Attributes
+    ----------
+    positions : (E, S + 1, N, 2) metres; anything where an obstacle is absent.
+    present : (E, S + 1, N) bool; padding (an episode with fewer obstacles or samples) is
+        absent.
+    radius : (E, N) metres.
+    """
+
+    positions: FloatArray
+    present: NDArray[np.bool_]
+    radius: FloatArray
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.positions, dtype=np.float64)
+        if pos.ndim != 4 or pos.shape[-1] != 2:
+            raise ValueError(f"positions: expected (E, S+1, N, 2), got {pos.shape}")
+        pres = np.asarray(self.present, dtype=bool)
+        if pres.shape != pos.shape[:3]:
+            raise ValueError(f"present: expected {pos.shape[:3]}, got {pres.shape}")
+        rad = np.broadcast_to(np.asarray(self.radius, dtype=np.float64),
+                              (pos.shape[0], pos.shape[2]))
+        if np.any(~np.isfinite(rad)) or np.any(rad < 0):
+            raise ValueError("radius: must be finite and >= 0")
+        if not np.all(np.isfinite(pos[pres])):
+            raise ValueError("positions: NaN or infinite value where an obstacle is present")
+        object.__setattr__(self, "positions", pos)
+        object.__setattr__(self, "present", pres)
+        object.__setattr__(self, "radius", np.ascontiguousarray(rad))
+
+    @property
+    def n_episodes(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def n_obstacles(self) -> int:
+        return int(self.positions.shape[2])
+
+    def episode(self, e: int) -> ObstacleTracks:
+        """Episode ``e``'s tracks (views of the batch where possible)."""
+        return ObstacleTracks(self.positions[e], self.present[e], self.radius[e])
+
+    @classmethod
+    def stack(cls, tracks: Sequence[ObstacleTracks], samples: int | None = None) -> BatchTracks:
+        """Pad and stack episodes' tracks (to ``samples`` samples, default the longest)."""
+        n_e = len(tracks)
+        s = max((t.n_samples for t in tracks), default=1) if samples is None else samples
+        n = max((t.n_obstacles for t in tracks), default=0)
+        pos = np.zeros((n_e, s, n, 2))
+        pres = np.zeros((n_e, s, n), dtype=bool)
+        rad = np.zeros((n_e, n))
+        for e, t in enumerate(tracks):
+            m = min(s, t.n_samples)
+            pos[e, :m, : t.n_obstacles] = t.positions[:m]
+            pres[e, :m, : t.n_obstacles] = t.present[:m]
+            rad[e, : t.n_obstacles] = t.radius
+        # Built from validated tracks: skip the checks of __init__.
+        out = cls.__new__(cls)
+        object.__setattr__(out, "positions", pos)
+        object.__setattr__(out, "present", pres)
+        object.__setattr__(out, "radius", rad)
+        return out
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A navigation task.
 
@@ -83,6 +154,11 @@ class Scenario:
     stop_on_collision : end the episode at the first collision (default, as CrowdSim).
     reference : (T, 2) a recorded path for the task, if any (ETH/UCY: the replaced
         pedestrian's); the ``human`` planner replays it.
+
+    ``obstacles`` may also have a method ``batch(seeds) -> BatchTracks``: the motion of
+    many seeds at once (vectorised), episode ``e`` equal to ``obstacles(seeds[e])``; the
+    batch engine uses it when present (it travels with ``obstacles``, so replacing
+    ``obstacles`` cannot leave a stale one behind).
     """
 
     name: str

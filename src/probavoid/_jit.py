@@ -1,0 +1,400 @@
+"""The compiled kernel: eq (1)–(21) and the episode bookkeeping fused over (episodes, obstacles).
+
+A line-by-line transcription, in scalar loops for numba, of the numpy path —
+:func:`probavoid.prediction.masked_movement_statistics`, :func:`probavoid.region.principal_axes`,
+``region._nearest_point``, ``field._repulsions``, ``field._step``,
+:func:`probavoid.sim.collision.swept_min_distance` and the metrics of
+:class:`probavoid.sim.engine.EpisodeStepper` — with the same operations in the same order,
+so the two paths agree to the last bit or so (``tests/test_kernel.py``). Only
+:mod:`probavoid.kernel` and :mod:`probavoid.sim.batch` import this module, on first use:
+importing numba costs ~0.2 s, compiling ~10 s once (``cache=True`` keeps the machine code
+beside this file).
+
+What is not in the numpy path: an obstacle whose prediction region cannot reach within
+``p0`` of the robot (``|x - mu| - k sqrt(tr Σ) > p0``, with a margin far above rounding)
+is skipped before the ellipse solve; its repulsion is exactly zero either way.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from probavoid.region import _NEWTON_MAX_ITER, MINOR_AXIS_RATIO, POINT_AXIS
+
+# Planner modes and the layout of the parameter vector (probavoid.kernel.FieldKernel).
+STRAIGHT, APF, PAPER = 0, 1, 2
+C1, C2, P0, D_MIN, GRADIENT, K, WINDOW, HORIZON = range(8)
+#: Relative and absolute (per metre of coordinate) margins of the far-obstacle skip.
+_SKIP_REL = 1e-9
+_SKIP_ABS = 1e-12
+
+# Status codes of plan_histories (non-finite inputs).
+OK, BAD_X, BAD_GOAL, BAD_HISTORY = 0, 1, 2, 3
+
+
+@njit(cache=True, inline="always")
+def _unit(vx: float, vy: float) -> tuple[float, float, float]:
+    """field._unit: scaled by the larger component, then hypot."""
+    m = max(abs(vx), abs(vy))
+    sm = m if m > 0 else 1.0
+    sx = vx / sm
+    sy = vy / sm
+    ns = math.hypot(sx, sy)
+    safe = ns if m > 0 else 1.0
+    return sx / safe, sy / safe, m * ns
+
+
+@njit(cache=True, inline="always")
+def _sign(v: float) -> float:
+    if v > 0:
+        return 1.0
+    if v < 0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True)
+def principal(a: float, b: float, d: float) -> tuple[float, float, float, float]:
+    """region.principal_axes: (lam1, lam2, major_x, major_y)."""
+    half_tr = 0.5 * (a + d)
+    half_diff = 0.5 * (a - d)
+    rad = math.hypot(half_diff, b)
+    lam1 = max(half_tr + rad, 0.0)
+    det = a * d - b * b
+    lam2 = max(det, 0.0) / lam1 if lam1 > 0 else 0.0
+    lam2 = 0.0 if lam2 <= MINOR_AXIS_RATIO * lam1 else min(lam2, lam1)
+    r = rad if rad > 0 else 1.0
+    p = half_diff / r
+    q = b / r
+    if half_diff >= 0:
+        vx, vy = 1.0 + p, q
+    else:
+        vx, vy = q, 1.0 - p
+    sign = -1.0 if vx < 0 else 1.0
+    norm = math.hypot(vx, vy)
+    return lam1, lam2, sign * vx / norm, sign * vy / norm
+
+
+@njit(cache=True)
+def nearest(
+    xx: float, xy: float, mux: float, muy: float, a: float, b: float, d: float, k: float
+) -> tuple[float, float]:
+    """region._nearest_point for one robot and one region (cov [[a, b], [b, d]])."""
+    lam1, lam2, mx, my = principal(a, b, d)
+    e0 = k * math.sqrt(lam1)
+    e1 = k * math.sqrt(lam2)
+    if e0 <= POINT_AXIS:
+        return mux, muy
+    relx = xx - mux
+    rely = xy - muy
+    u = relx * mx + rely * my
+    w = -relx * my + rely * mx
+    y0 = abs(u)
+    y1 = abs(w)
+    if e1 <= 0:  # a segment along the major axis
+        x0 = min(y0, e0)
+        x1 = 0.0
+    else:
+        z0 = y0 / e0
+        z1 = y1 / e1
+        if not z0 * z0 + z1 * z1 > 1.0:
+            return xx, xy  # inside: its own nearest point
+        g = e0 / e1
+        r0 = g * g
+        aa = r0 * z0
+        s = max(max(r0 * (z0 - 1.0), z1 - 1.0), 0.0)
+        for _ in range(_NEWTON_MAX_ITER):
+            q0 = aa / (s + r0)
+            q1 = z1 / (s + 1.0)
+            G = q0 * q0 + q1 * q1 - 1.0
+            dG = -2.0 * (q0 * q0 / (s + r0) + q1 * q1 / (s + 1.0))
+            step = -G / (dG if dG < 0 else -1.0)
+            s_new = max(s + step, 0.0)
+            converged = not abs(s_new - s) > 1e-15 * max(s_new, 1.0)
+            s = s_new
+            if converged:
+                break
+        x0 = r0 * y0 / (s + r0)
+        x1 = y1 / (s + 1.0)
+    pu = _sign(u) * x0
+    pw = _sign(w) * x1
+    return mux + (pu * mx - pw * my), muy + (pu * my + pw * mx)
+
+
+@njit(cache=True)
+def repel(
+    xx: float, xy: float, gx: float, gy: float,
+    mux: float, muy: float, a: float, b: float, d: float, vx: float, vy: float,
+    k: float, P: np.ndarray,
+) -> tuple[float, float]:
+    """field._repulsions for one robot and one region: eq (18) with SPEC's degenerate cases.
+
+    Returns exactly zero, without the ellipse solve, when no point of the region can be
+    within ``p0`` of the robot.
+    """
+    p0 = P[P0]
+    cx = xx - mux
+    cy = xy - muy
+    reach = (p0 + k * math.sqrt(max(a + d, 0.0))) * (1.0 + _SKIP_REL) + _SKIP_ABS * (
+        abs(xx) + abs(xy) + abs(mux) + abs(muy)
+    )
+    if cx * cx + cy * cy > reach * reach:
+        return 0.0, 0.0
+    xdx, xdy = nearest(xx, xy, mux, muy, a, b, d, k)
+    dirx, diry, dist = _unit(xx - xdx, xy - xdy)
+    fcx, fcy, dc = _unit(cx, cy)
+    if not dist > 0:
+        dirx, diry = fcx, fcy
+    known = dist > 0 or dc > 0
+    # Fallback: the normal of the obstacle's velocity, else of the goal direction, else +x.
+    fbx, fby = -vy, vx
+    if not math.sqrt(fbx * fbx + fby * fby) > 0:
+        fbx, fby = -(gy - xy), gx - xx
+    ux, uy, _ = _unit(fbx, fby)
+    if not math.sqrt(ux * ux + uy * uy) > 0:
+        ux, uy = 1.0, 0.0
+    if not known:
+        dirx, diry = ux, uy
+    if not dist <= p0:
+        return 0.0 * dirx, 0.0 * diry
+    de = max(dist, P[D_MIN])
+    dep = de * de if P[GRADIENT] > 0 else de
+    mag = P[C2] * (1.0 / de - 1.0 / p0) / dep
+    return mag * dirx, mag * diry
+
+
+@njit(cache=True)
+def region_of(
+    buf: np.ndarray, n: int, mode: int, P: np.ndarray
+) -> tuple[float, float, float, float, float, float, float]:
+    """The region of one obstacle from its last ``n >= 1`` positions ``buf[:n]`` (oldest
+    first): (mu_x, mu_y, sigma_x^2, sigma_xy, sigma_y^2, v_x, v_y).
+
+    ``apf``: the current position, no spread. ``paper``: eq (1) and eq (7)–(14) over the
+    last ``window`` movements, covariance scaled by the horizon (``predict_region``).
+    """
+    lx = buf[n - 1, 0]
+    ly = buf[n - 1, 1]
+    if n < 2:
+        return lx, ly, 0.0, 0.0, 0.0, 0.0, 0.0
+    vx = lx - buf[n - 2, 0]
+    vy = ly - buf[n - 2, 1]
+    if mode == APF:
+        return lx, ly, 0.0, 0.0, 0.0, vx, vy
+    h = P[HORIZON]
+    m = min(n, int(P[WINDOW]) + 1)
+    first = n - m
+    nm = m - 1
+    sx = 0.0
+    sy = 0.0
+    for i in range(first + 1, n):  # eq (9)-(12)
+        sx += buf[i, 0] - buf[i - 1, 0]
+        sy += buf[i, 1] - buf[i - 1, 1]
+    mx = sx / nm
+    my = sy / nm
+    cxx = 0.0
+    cxy = 0.0
+    cyy = 0.0
+    for i in range(first + 1, n):  # eq (7), (8), (14)
+        dx = (buf[i, 0] - buf[i - 1, 0]) - mx
+        dy = (buf[i, 1] - buf[i - 1, 1]) - my
+        cxx += dx * dx
+        cxy += dx * dy
+        cyy += dy * dy
+    return (
+        lx + h * vx, ly + h * vy, h * (cxx / nm), h * (cxy / nm), h * (cyy / nm), vx, vy,
+    )
+
+
+@njit(cache=True, inline="always")
+def _step(
+    xx: float, xy: float, gx: float, gy: float, fx: float, fy: float, reach: float
+) -> tuple[float, float]:
+    """field._step: eq (20)-(21)."""
+    ux, uy, norm = _unit(fx, fy)
+    nx, ny = (xx + reach * ux, xy + reach * uy) if norm > 0 else (xx, xy)
+    dx = gx - xx
+    dy = gy - xy
+    if math.sqrt(dx * dx + dy * dy) <= reach:
+        return gx, gy
+    return nx, ny
+
+
+@njit(cache=True, inline="always")
+def _towards(
+    xx: float, xy: float, gx: float, gy: float, reach: float
+) -> tuple[float, float]:
+    """planners.potential._step_towards: the straight planner."""
+    dx = gx - xx
+    dy = gy - xy
+    dist = math.hypot(dx, dy)
+    if dist <= reach:
+        return gx, gy
+    return xx + reach * dx / dist, xy + reach * dy / dist
+
+
+@njit(cache=True)
+def plan_tracks(
+    mode: int, P: np.ndarray, x: np.ndarray, goal: np.ndarray, pos: np.ndarray,
+    runs: np.ndarray, t: int, tr: int, H: int, reach: np.ndarray, idx: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Plan episodes ``idx``: robots ``x[e]``, obstacles ``pos[e, :t+1, j]`` of which the
+    last ``min(runs[e, tr, j], H)`` are the obstacle's observed history (0: absent).
+
+    ``pos (E, T, N, 2)``, ``runs (E, T', N)``; writes ``out (len(idx), 2)``.
+    """
+    n_obs = pos.shape[2]
+    buf = np.empty((max(H, 1), 2))
+    c1 = P[C1]
+    k = P[K] if mode == PAPER else 0.0
+    for i in range(idx.shape[0]):
+        e = idx[i]
+        xx = x[e, 0]
+        xy = x[e, 1]
+        gx = goal[e, 0]
+        gy = goal[e, 1]
+        if mode == STRAIGHT:
+            out[i, 0], out[i, 1] = _towards(xx, xy, gx, gy, reach[e])
+            continue
+        sx = 0.0
+        sy = 0.0
+        for j in range(n_obs):
+            n = min(int(runs[e, tr, j]), H)
+            if n <= 0:
+                continue
+            for h in range(n):
+                buf[h, 0] = pos[e, t - n + 1 + h, j, 0]
+                buf[h, 1] = pos[e, t - n + 1 + h, j, 1]
+            mux, muy, a, b, d, vx, vy = region_of(buf, n, mode, P)
+            fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, P)
+            sx += fx
+            sy += fy
+        fx = -c1 * (xx - gx) + sx  # eq (17), (19)
+        fy = -c1 * (xy - gy) + sy
+        out[i, 0], out[i, 1] = _step(xx, xy, gx, gy, fx, fy, reach[e])
+
+
+@njit(cache=True)
+def plan_histories(
+    mode: int, P: np.ndarray, x: np.ndarray, goal: np.ndarray, hist: np.ndarray,
+    lengths: np.ndarray, H: int, reach: float, out: np.ndarray,
+) -> int:
+    """One robot: ``hist (N, T, 2)`` whose row ``j`` holds its history in its last
+    ``lengths[j]`` entries. Checks every history entry, ``x`` and ``goal`` for finiteness
+    first (returns BAD_X, BAD_GOAL or BAD_HISTORY, nothing planned); writes ``out (2,)``."""
+    xx = x[0]
+    xy = x[1]
+    gx = goal[0]
+    gy = goal[1]
+    if not (math.isfinite(xx) and math.isfinite(xy)):
+        return BAD_X
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        return BAD_GOAL
+    n_obs, T = hist.shape[0], hist.shape[1]
+    for j in range(n_obs):
+        for h in range(T - lengths[j], T):
+            if not (math.isfinite(hist[j, h, 0]) and math.isfinite(hist[j, h, 1])):
+                return BAD_HISTORY
+    if mode == STRAIGHT:
+        out[0], out[1] = _towards(xx, xy, gx, gy, reach)
+        return OK
+    buf = np.empty((max(H, 1), 2))
+    k = P[K] if mode == PAPER else 0.0
+    sx = 0.0
+    sy = 0.0
+    for j in range(n_obs):
+        n = min(int(lengths[j]), H)
+        if n <= 0:
+            continue
+        for h in range(n):
+            buf[h, 0] = hist[j, T - n + h, 0]
+            buf[h, 1] = hist[j, T - n + h, 1]
+        mux, muy, a, b, d, vx, vy = region_of(buf, n, mode, P)
+        fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, P)
+        sx += fx
+        sy += fy
+    fx = -P[C1] * (xx - gx) + sx
+    fy = -P[C1] * (xy - gy) + sy
+    out[0], out[1] = _step(xx, xy, gx, gy, fx, fy, reach)
+    return OK
+
+
+@njit(cache=True, inline="always")
+def _swept(
+    ax0: float, ay0: float, ax1: float, ay1: float,
+    bx0: float, by0: float, bx1: float, by1: float,
+) -> float:
+    """sim.collision.swept_min_distance for one pair."""
+    p0x = ax0 - bx0
+    p0y = ay0 - by0
+    dpx = (ax1 - bx1) - p0x
+    dpy = (ay1 - by1) - p0y
+    den = dpx * dpx + dpy * dpy
+    num = -(p0x * dpx + p0y * dpy)
+    s = num / den if den > 0 else 0.0
+    s = min(max(s, 0.0), 1.0)
+    cx = p0x + s * dpx
+    cy = p0y + s * dpy
+    return math.sqrt(cx * cx + cy * cy)
+
+
+@njit(cache=True)
+def advance(
+    t: int, pos: np.ndarray, present: np.ndarray, radii: np.ndarray, idx: np.ndarray,
+    x: np.ndarray, x_next: np.ndarray, goal: np.ndarray, tol: np.ndarray,
+    progress: np.ndarray, stuck_steps: np.ndarray, robot: np.ndarray, clear: np.ndarray,
+    min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
+    best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
+) -> None:
+    """EpisodeStepper.advance for episodes ``idx`` at step ``t``: the swept clearance to
+    every obstacle present at ``t + 1``, the metrics, the goal and stuck rules."""
+    steps = t + 1
+    n_obs = pos.shape[2]
+    for i in range(idx.shape[0]):
+        e = idx[i]
+        ax0 = x[e, 0]
+        ay0 = x[e, 1]
+        ax1 = x_next[i, 0]
+        ay1 = x_next[i, 1]
+        sc = np.inf
+        md = np.inf
+        seen = False
+        for j in range(n_obs):
+            if not present[e, steps, j]:
+                continue
+            bx1 = pos[e, steps, j, 0]
+            by1 = pos[e, steps, j, 1]
+            if present[e, t, j]:
+                dist = _swept(ax0, ay0, ax1, ay1, pos[e, t, j, 0], pos[e, t, j, 1], bx1, by1)
+            else:  # appears at the end of the step
+                dx = bx1 - ax1
+                dy = by1 - ay1
+                dist = math.sqrt(dx * dx + dy * dy)
+            c = dist - radii[e, j]
+            sc = min(sc, c)
+            md = min(md, dist)
+            seen = True
+        if seen:
+            min_dist[e] = min(min_dist[e], md)
+            min_clear[e] = min(min_clear[e], sc)
+            if sc < 0 and first_coll[e] < 0:
+                first_coll[e] = steps
+        clear[e, t] = sc
+        x[e, 0] = ax1
+        x[e, 1] = ay1
+        robot[e, steps, 0] = ax1
+        robot[e, steps, 1] = ay1
+        gx = goal[e, 0] - ax1
+        gy = goal[e, 1] - ay1
+        gd = math.sqrt(gx * gx + gy * gy)
+        if gd <= tol[e]:
+            reached[e] = True
+        if gd < best_d[e] - progress[e]:
+            best_d[e] = gd
+            best_at[e] = steps
+        elif steps - best_at[e] >= stuck_steps[e] and not reached[e]:
+            stuck[e] = True

@@ -1,0 +1,292 @@
+"""One planning step of the potential-field planners, fused over (episodes, obstacles).
+
+eq (1)–(14) (the prediction region of every obstacle), ``X_d`` (the closest point of each
+region), eq (15)–(21) (the field and the step) for many robots at once, on one of two
+backends with the same results:
+
+- ``"numba"`` — the compiled kernel of :mod:`probavoid._jit` (default when numba is
+  installed; imported and, the first time after install, compiled on first use);
+- ``"numpy"`` — the library's own vectorised functions
+  (:func:`~probavoid.prediction.masked_movement_statistics`,
+  :func:`~probavoid.region.nearest_point_on_ellipse`,
+  :meth:`~probavoid.field.PotentialField.step` and friends), unchecked.
+
+Choose with :func:`set_backend` / :func:`use_backend`, or the environment variable
+``PROBAVOID_KERNEL=numba|numpy|auto`` (``auto``: numba if importable).
+
+A :class:`FieldKernel` describes what a stateless planner computes (``straight``, ``apf``,
+``paper``; see :meth:`probavoid.planners.Planner.kernel`). Histories reach the kernel
+padded: ``positions (E, T, N, 2)`` with a count per obstacle of the valid positions at the
+end of its window (0: absent).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import importlib.util
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import cached_property
+from types import ModuleType
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from probavoid.field import Repulsion, _repulsions, _step
+from probavoid.prediction import _masked_movement_statistics
+
+__all__ = [
+    "BACKENDS",
+    "ENV_VAR",
+    "FieldKernel",
+    "backend",
+    "jit",
+    "plan_histories",
+    "plan_tracks",
+    "plan_windows",
+    "set_backend",
+    "use_backend",
+]
+
+FloatArray = NDArray[np.float64]
+Backend = Literal["numba", "numpy"]
+Mode = Literal["straight", "apf", "paper"]
+
+BACKENDS: tuple[Backend, ...] = ("numba", "numpy")
+ENV_VAR = "PROBAVOID_KERNEL"
+_MODES: dict[str, int] = {"straight": 0, "apf": 1, "paper": 2}
+
+_chosen: str | None = None
+_jit_module: ModuleType | None = None
+
+
+def _numba_installed() -> bool:
+    return importlib.util.find_spec("numba") is not None
+
+
+def backend() -> Backend:
+    """The backend in use: :func:`set_backend`'s choice, else ``$PROBAVOID_KERNEL``, else
+    ``numba`` when it is installed, else ``numpy``."""
+    choice = _chosen if _chosen is not None else os.environ.get(ENV_VAR, "auto").strip()
+    if choice == "numpy":
+        return "numpy"
+    if choice in ("numba", "auto", ""):
+        if _numba_installed():
+            return "numba"
+        if choice == "numba":
+            raise RuntimeError(f"{ENV_VAR}=numba: numba is not installed (pip install numba)")
+        return "numpy"
+    raise ValueError(f"{ENV_VAR}: expected numba, numpy or auto, got {choice!r}")
+
+
+def set_backend(name: str | None) -> None:
+    """Use ``"numba"`` or ``"numpy"`` from now on; ``None`` returns to the default."""
+    global _chosen
+    if name is not None and name not in (*BACKENDS, "auto"):
+        raise ValueError(f"backend: expected numba, numpy or auto, got {name!r}")
+    _chosen = name
+    backend()  # fail now if numba was asked for and is missing
+
+
+@contextlib.contextmanager
+def use_backend(name: str) -> Iterator[None]:
+    """``with use_backend("numpy"): ...`` — a backend for a block of code."""
+    global _chosen
+    before = _chosen
+    set_backend(name)
+    try:
+        yield
+    finally:
+        _chosen = before
+
+
+def jit() -> ModuleType:
+    """The compiled kernel module (imports numba on first use)."""
+    global _jit_module
+    if _jit_module is None:
+        _jit_module = importlib.import_module("probavoid._jit")
+    return _jit_module
+
+
+@dataclass(frozen=True)
+class FieldKernel:
+    """What a stateless planner computes each step (the parameters of its planner).
+
+    Attributes
+    ----------
+    mode : ``"straight"`` (to the goal, blind), ``"apf"`` (Khatib on the obstacles' current
+        positions) or ``"paper"`` (the paper's prediction regions).
+    c1, c2, p0, d_min, repulsion : the field's, :class:`~probavoid.field.PotentialField`.
+    window, k, horizon : the region's, :func:`~probavoid.region.predict_region`.
+    v : speed in m/s; ``None`` uses each episode's robot speed.
+    """
+
+    mode: Mode
+    c1: float = 0.010
+    c2: float = 3.5e-3
+    p0: float = 1.0
+    d_min: float = 1e-3
+    repulsion: Repulsion = "paper"
+    window: int = 5
+    k: float = 2.0
+    horizon: int = 1
+    v: float | None = None
+
+    @property
+    def code(self) -> int:
+        return _MODES[self.mode]
+
+    @property
+    def positions(self) -> int:
+        """How many of the most recent positions of a history the planner reads."""
+        return {"straight": 0, "apf": 2, "paper": self.window + 1}[self.mode]
+
+    @cached_property
+    def params(self) -> FloatArray:
+        """The parameter vector of the compiled kernel (layout: ``probavoid._jit``)."""
+        return np.array(
+            [self.c1, self.c2, self.p0, self.d_min, float(self.repulsion == "gradient"),
+             self.k, float(self.window), float(self.horizon)],
+            dtype=np.float64,
+        )
+
+    def reach(self, speed: ArrayLike, dt: float) -> FloatArray:
+        """Step length per episode: ``v dt`` (``v``: this kernel's, else ``speed``)."""
+        v = np.asarray(speed, dtype=np.float64) if self.v is None else np.float64(self.v)
+        return np.asarray(np.broadcast_to(v * dt, np.shape(speed)), dtype=np.float64)
+
+
+# --- the numpy path --------------------------------------------------------------------------
+
+
+def _towards(x: FloatArray, goal: FloatArray, reach: FloatArray) -> FloatArray:
+    """The straight planner, vectorised (``planners.potential._step_towards``)."""
+    delta = goal - x
+    dist = np.hypot(delta[..., 0], delta[..., 1])[..., None]
+    r = reach[..., None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        moved = x + r * delta / dist
+    return np.where(dist <= r, goal, moved)
+
+
+def _numpy_plan(
+    spec: FieldKernel, x: FloatArray, goal: FloatArray, hist: FloatArray,
+    count: NDArray[np.integer], reach: FloatArray,
+) -> FloatArray:
+    """``hist (E, N, H, 2)`` with ``count (E, N)`` valid positions at the end of each row."""
+    if spec.mode == "straight" or hist.shape[1] == 0:
+        if spec.mode == "straight":
+            return _towards(x, goal, reach)
+        return np.asarray(_step(x, goal, -spec.c1 * (x - goal), reach), dtype=np.float64)
+    H = hist.shape[2]
+    valid = np.arange(H) >= H - count[..., None]  # (E, N, H)
+    last = hist[..., -1, :]
+    if H >= 2:
+        moved = (valid[..., -1] & valid[..., -2])[..., None]
+        vel = np.where(moved, last - hist[..., -2, :], 0.0)
+    else:
+        vel = np.zeros_like(last)
+    if spec.mode == "apf":
+        mean, cov, k = last, np.zeros(last.shape + (2,)), 0.0
+    else:
+        _, cov = _masked_movement_statistics(hist, valid, spec.window)
+        mean, cov, k = last + spec.horizon * vel, spec.horizon * cov, spec.k
+    rep = _repulsions(
+        x, goal, mean, cov, k, vel, count > 0, spec.c2, spec.p0, spec.repulsion, spec.d_min
+    )
+    force = -spec.c1 * (x - goal) + rep.sum(axis=-2)  # eq (17), (19)
+    return np.asarray(_step(x, goal, force, reach), dtype=np.float64)
+
+
+# --- entry points ----------------------------------------------------------------------------
+
+
+def plan_tracks(
+    spec: FieldKernel,
+    x: FloatArray,
+    goal: FloatArray,
+    positions: FloatArray,
+    runs: NDArray[np.integer],
+    t: int,
+    reach: FloatArray,
+    idx: NDArray[np.intp],
+    max_history: int,
+) -> FloatArray:
+    """The simulator's step: robots ``x[idx]`` against obstacles ``positions (E, S+1, N, 2)``
+    at sample ``t``, ``runs[e, t, j]`` being how many consecutive samples up to ``t``
+    obstacle ``j`` has been present (its history, at most ``max_history``). Returns
+    ``(len(idx), 2)`` next positions. Arrays are trusted (the engine built them)."""
+    H = min(spec.positions, max_history, t + 1)
+    if backend() == "numba":
+        out = np.empty((idx.shape[0], 2))
+        jit().plan_tracks(
+            spec.code, spec.params, x, goal, positions, runs, t, t, H, reach, idx, out
+        )
+        return out
+    window = positions[idx, t + 1 - H : t + 1].transpose(0, 2, 1, 3)  # (M, N, H, 2)
+    count = np.minimum(runs[idx, t], H)
+    return _numpy_plan(spec, x[idx], goal[idx], window, count, reach[idx])
+
+
+def plan_windows(
+    spec: FieldKernel,
+    x: FloatArray,
+    goal: FloatArray,
+    hist: FloatArray,
+    count: NDArray[np.integer],
+    reach: FloatArray,
+) -> FloatArray:
+    """``E`` robots ``x, goal (E, 2)``; obstacle histories ``hist (E, N, H, 2)`` (most recent
+    last) of which the last ``count (E, N)`` positions are valid. Returns ``(E, 2)``."""
+    E, N, H = hist.shape[:3]
+    if backend() == "numba":
+        out = np.empty((E, 2))
+        pos = np.ascontiguousarray(hist.transpose(0, 2, 1, 3))  # (E, H, N, 2)
+        runs = np.ascontiguousarray(count, dtype=np.int64)[:, None, :]
+        H_used = min(spec.positions, H)
+        jit().plan_tracks(
+            spec.code, spec.params, np.ascontiguousarray(x), np.ascontiguousarray(goal),
+            pos, runs, H - 1, 0, H_used, np.ascontiguousarray(reach),
+            np.arange(E, dtype=np.intp), out,
+        )
+        return out
+    H_used = min(spec.positions, H)
+    window = hist[:, :, H - H_used :] if H_used else hist[:, :, :0]
+    return _numpy_plan(spec, x, goal, window, np.minimum(count, H_used), reach)
+
+
+_BAD = {1: "x", 2: "goal", 3: "histories"}
+
+
+def plan_histories(
+    spec: FieldKernel,
+    x: FloatArray,
+    goal: FloatArray,
+    hist: FloatArray,
+    lengths: NDArray[np.int64],
+    reach: float,
+) -> FloatArray | str:
+    """One robot, ``hist (N, T, 2)`` C-contiguous, row ``j`` valid in its last
+    ``lengths[j]`` entries. Returns the next position, or the name of the argument that
+    holds a NaN or infinite value (nothing planned): the caller raises the error."""
+    if backend() == "numba":
+        out = np.empty(2)
+        status = jit().plan_histories(
+            spec.code, spec.params, x, goal, hist, lengths, spec.positions, reach, out
+        )
+        return _BAD[status] if status else out
+    if not np.all(np.isfinite(x)):
+        return "x"
+    if not np.all(np.isfinite(goal)):
+        return "goal"
+    T = hist.shape[1]
+    valid = np.arange(T) >= T - lengths[:, None]
+    if not np.all(np.isfinite(hist[valid])):
+        return "histories"
+    H_used = min(spec.positions, T)
+    window = hist[None, :, T - H_used :] if H_used else hist[None, :, :0]
+    count = np.minimum(lengths, H_used)[None]
+    return _numpy_plan(spec, x[None], goal[None], window, count, np.array([reach]))[0]

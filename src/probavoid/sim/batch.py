@@ -1,0 +1,644 @@
+"""The batch engine: many episodes stepped together — observe, plan, move, swept collision
+check, metrics (SPEC §4).
+
+Episodes may differ in start, goal, speed, radii, time limit and number of obstacles; they
+share ``dt``. Every array is shaped ``(episodes, ...)``:
+
+- obstacle tracks ``positions (E, S+1, N, 2)``, ``present (E, S+1, N)`` (padding is absent)
+  and ``runs (E, S+1, N)``: how many consecutive samples up to ``t`` each obstacle has been
+  present, capped at :data:`MAX_HISTORY` — so its observed history "since it last appeared"
+  (:func:`observe_histories`) is the window ``positions[e, t-runs+1 : t+1, j]``;
+- the robots ``x (E, 2)`` and their metrics, updated in place for the episodes still
+  running.
+
+A planner with a :meth:`~probavoid.planners.Planner.kernel` (``straight``, ``apf``,
+``paper``) plans every running episode in one call of :func:`probavoid.kernel.plan_tracks`;
+any other planner (``orca``, ``social-force``, ``human``, ``predictive``) runs one instance
+per episode through :meth:`~probavoid.planners.Planner.plan`. The collision check and the
+metrics always run batched, compiled or in numpy (:mod:`probavoid.kernel` chooses).
+:func:`probavoid.simulate` and the Gymnasium environments are this engine with one episode,
+so the same seed gives the same episode whatever the batch size.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from probavoid import kernel
+from probavoid._checks import positive_int
+from probavoid.planners.base import EpisodeInfo, Planner, make_planner
+from probavoid.sim.collision import swept_min_distance
+from probavoid.sim.scenario import BatchTracks, ObstacleTracks, Scenario
+
+__all__ = [
+    "MAX_HISTORY",
+    "STATUSES",
+    "BatchEpisodes",
+    "EpisodeResult",
+    "StudySummary",
+    "episode_info",
+    "observe_histories",
+    "run_study",
+    "simulate_batch",
+]
+
+FloatArray = NDArray[np.float64]
+Status = Literal["success", "collision", "timeout", "stuck"]
+STATUSES: tuple[Status, ...] = ("success", "collision", "timeout", "stuck")
+
+#: Positions of each obstacle handed to the planner per step (most recent last).
+MAX_HISTORY = 20
+#: Episodes simulated together by default (bounds the memory of the padded tracks).
+DEFAULT_CHUNK = 4096
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode: what happened and the metrics of SPEC §4.
+
+    ``status`` is exactly one of ``success`` (goal reached, no collision, in time),
+    ``collision``, ``timeout`` or ``stuck``. ``min_distance`` is the smallest centre
+    distance (swept over each step), ``min_clearance`` the same less both radii.
+    ``discomfort_frequency`` is the fraction of steps whose clearance fell below the
+    scenario's ``discomfort_dist``; ``mean_discomfort_clearance`` their mean clearance
+    (NaN-free: 0.0 when there were none).
+    """
+
+    scenario: str
+    planner: str
+    seed: int
+    status: Status
+    steps: int
+    time_s: float
+    path_length: float
+    min_distance: float
+    min_clearance: float
+    discomfort_frequency: float
+    mean_discomfort_clearance: float
+    reached_goal: bool
+    collided: bool
+    first_collision_step: int | None
+    robot: FloatArray = field(repr=False)  # (steps + 1, 2)
+    tracks: ObstacleTracks = field(repr=False)
+    step_clearance: FloatArray = field(repr=False)  # (steps,) min over obstacles
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def metrics(self) -> dict[str, Any]:
+        """The scalar metrics as plain Python values (the CLI's ``--json`` object)."""
+        return {
+            "scenario": self.scenario,
+            "planner": self.planner,
+            "seed": self.seed,
+            "status": self.status,
+            "reached_goal": self.reached_goal,
+            "collided": self.collided,
+            "steps": self.steps,
+            "time_s": self.time_s,
+            "path_length": self.path_length,
+            "min_distance": self.min_distance,
+            "min_clearance": self.min_clearance,
+            "discomfort_frequency": self.discomfort_frequency,
+            "mean_discomfort_clearance": self.mean_discomfort_clearance,
+            "first_collision_step": self.first_collision_step,
+        }
+
+
+def observe_histories(
+    tracks: ObstacleTracks, step: int, max_history: int = MAX_HISTORY
+) -> tuple[list[FloatArray], NDArray[np.intp]]:
+    """What the robot sees at ``step``: each present obstacle's positions since it last
+    appeared (at most ``max_history``), and the obstacles' indices."""
+    lo = max(0, step + 1 - max_history)
+    present = tracks.present[lo : step + 1]
+    visible = np.flatnonzero(present[-1])
+    histories = []
+    for j in visible:
+        col = present[:, j]
+        absent = np.flatnonzero(~col)
+        first = absent[-1] + 1 if absent.size else 0
+        histories.append(tracks.positions[lo + first : step + 1, j])
+    return histories, visible
+
+
+def episode_info(scenario: Scenario, tracks: ObstacleTracks) -> EpisodeInfo:
+    """What a planner is told at the start of an episode of ``scenario`` with ``tracks``."""
+    return EpisodeInfo(
+        dt=scenario.dt,
+        speed=scenario.robot_speed,
+        robot_radius=scenario.robot_radius,
+        obstacle_radius=float(tracks.radius.max()) if tracks.n_obstacles else 0.0,
+        reference=scenario.reference,
+    )
+
+
+def _run_lengths(present: NDArray[np.bool_], cap: int) -> NDArray[np.int16]:
+    """``runs[e, t, j]``: consecutive samples up to ``t`` with obstacle ``j`` present,
+    capped at ``cap``."""
+    runs = np.zeros(present.shape, dtype=np.int16)
+    if present.shape[1] == 0:
+        return runs
+    runs[:, 0] = present[:, 0]
+    for t in range(1, present.shape[1]):
+        np.multiply(np.minimum(runs[:, t - 1] + 1, cap), present[:, t], out=runs[:, t])
+    return runs
+
+
+class BatchEpisodes:
+    """``E`` episodes of a common ``dt``, stepped together.
+
+    ``active()`` lists the episodes still running (all at step :attr:`t`); ``advance(
+    x_next)`` moves each of them to its ``x_next`` row, checks the swept collision against
+    the obstacles' motion over the step and updates the metrics; ``result(e)`` scores
+    episode ``e`` (SPEC §4). The rules are those of a single episode
+    (:class:`probavoid.sim.engine.EpisodeStepper` is this class with ``E = 1``).
+
+    Parameters
+    ----------
+    scenarios : ``E`` scenarios (or one, for every episode); they must share ``dt``.
+    tracks : the obstacles' motion: ``E`` :class:`ObstacleTracks`, or one
+        :class:`BatchTracks`; each episode needs at least ``max_steps + 1`` samples.
+    seeds : recorded in the results.
+    planner : name recorded in the results and in error messages.
+    """
+
+    def __init__(
+        self,
+        scenarios: Scenario | Sequence[Scenario],
+        tracks: Sequence[ObstacleTracks] | BatchTracks,
+        seeds: Sequence[int],
+        planner: str = "planner",
+    ) -> None:
+        E = len(seeds)
+        sc = [scenarios] * E if isinstance(scenarios, Scenario) else list(scenarios)
+        if len(sc) != E:
+            raise ValueError(f"scenarios: {len(sc)} given for {E} seeds")
+        if E == 0:
+            raise ValueError("seeds: at least one episode")
+        dt = sc[0].dt
+        if any(s.dt != dt for s in sc):
+            raise ValueError("scenarios: a batch shares dt (simulate_batch groups by dt)")
+        self.scenarios = sc
+        self.seeds = [int(s) for s in seeds]
+        self.planner = planner
+        self.dt = float(dt)
+        self.max_steps = np.array([s.max_steps for s in sc], dtype=np.int64)
+        S = int(self.max_steps.max())
+        if isinstance(tracks, BatchTracks):
+            if tracks.n_episodes != E:
+                raise ValueError(f"tracks: {tracks.n_episodes} episodes for {E} seeds")
+            if tracks.n_samples < S + 1:
+                raise ValueError(
+                    f"obstacles: {tracks.n_samples} samples, need max_steps + 1 = {S + 1}"
+                )
+            self._batch: BatchTracks | None = tracks
+            self._tracks: list[ObstacleTracks] | None = None
+            positions = tracks.positions[:, : S + 1]
+            present = tracks.present[:, : S + 1]
+            radius = tracks.radius
+        else:
+            tr = list(tracks)
+            if len(tr) != E:
+                raise ValueError(f"tracks: {len(tr)} given for {E} seeds")
+            for t, s in zip(tr, sc, strict=True):
+                if t.n_samples < s.max_steps + 1:
+                    raise ValueError(
+                        f"obstacles: {t.n_samples} samples, need max_steps + 1 = {s.max_steps + 1}"
+                    )
+            self._batch, self._tracks = None, tr
+            stacked = BatchTracks.stack(tr, S + 1)
+            positions, present, radius = stacked.positions, stacked.present, stacked.radius
+        if np.any(self.max_steps < S):  # samples past an episode's end are never seen
+            present = present.copy()
+            present[np.arange(S + 1)[None, :] > self.max_steps[:, None]] = False
+        self.positions = np.ascontiguousarray(positions)
+        self.present = np.ascontiguousarray(present)
+        self.runs = _run_lengths(self.present, MAX_HISTORY)
+        self.radii = np.array([s.robot_radius for s in sc])[:, None] + radius  # (E, N)
+
+        def per(name: str, dtype: type = np.float64) -> NDArray[Any]:
+            return np.array([getattr(s, name) for s in sc], dtype=dtype)
+
+        self.start = np.array([s.start for s in sc], dtype=np.float64).reshape(E, 2)
+        self.goal = np.array([s.goal for s in sc], dtype=np.float64).reshape(E, 2)
+        self.speed = per("robot_speed")
+        self.tol = per("goal_tolerance")
+        self.progress = per("stuck_progress")
+        self.stuck_steps = np.array([s.stuck_steps for s in sc], dtype=np.int64)
+        self.discomfort = per("discomfort_dist")
+        self.stop_on_collision = per("stop_on_collision", bool)
+
+        self.t = 0
+        self.x = self.start.copy()
+        self.robot = np.full((E, S + 1, 2), np.nan)
+        self.robot[:, 0] = self.x
+        self.clear = np.full((E, S), np.inf)
+        self.steps = np.zeros(E, dtype=np.int64)
+        self.first_collision = np.full(E, -1, dtype=np.int64)
+        g = self.goal - self.x
+        self.best_goal_dist = np.sqrt(g[:, 0] * g[:, 0] + g[:, 1] * g[:, 1])
+        self.best_at = np.zeros(E, dtype=np.int64)
+        self.stuck = np.zeros(E, dtype=bool)
+        self.reached = self.best_goal_dist <= self.tol
+        # Distances at t = 0, before anyone moves.
+        p0 = self.present[:, 0]
+        rel = self.positions[:, 0] - self.x[:, None, :]
+        d0 = np.where(p0, np.sqrt(rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1]), np.inf)
+        self.min_distance = d0.min(axis=1, initial=np.inf)
+        self.min_clearance = np.where(p0, d0 - self.radii, np.inf).min(axis=1, initial=np.inf)
+        self.first_collision[self.min_clearance < 0] = 0
+
+    # --- state ---------------------------------------------------------------------------
+
+    @property
+    def n_episodes(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def done(self) -> NDArray[np.bool_]:
+        """(E,) over: goal reached, a collision (if the scenario stops there), stuck or
+        time up."""
+        return (
+            self.reached
+            | ((self.first_collision >= 0) & self.stop_on_collision)
+            | self.stuck
+            | (self.steps >= self.max_steps)
+        )
+
+    def active(self) -> NDArray[np.intp]:
+        """Indices of the episodes still running (each at step :attr:`t`)."""
+        return np.flatnonzero(~self.done)
+
+    def status(self, e: int) -> Status:
+        """Episode ``e``'s status so far (final once done): a collision overrides reaching
+        the goal; ``timeout`` until something else happened."""
+        if self.first_collision[e] >= 0:
+            return "collision"
+        if self.reached[e]:
+            return "success"
+        if self.stuck[e]:
+            return "stuck"
+        return "timeout"
+
+    def status_codes(self) -> NDArray[np.int64]:
+        """(E,) index into :data:`STATUSES` of every episode's status."""
+        return np.select(
+            [self.first_collision >= 0, self.reached, self.stuck], [1, 0, 3], default=2
+        )
+
+    def tracks(self, e: int) -> ObstacleTracks:
+        """Episode ``e``'s obstacle tracks."""
+        if self._tracks is not None:
+            return self._tracks[e]
+        assert self._batch is not None
+        return self._batch.episode(e)
+
+    def observe(
+        self, e: int, max_history: int = MAX_HISTORY
+    ) -> tuple[list[FloatArray], NDArray[np.intp]]:
+        """What the robot of episode ``e`` sees now (:func:`observe_histories`)."""
+        return observe_histories(self.tracks(e), int(self.steps[e]), max_history)
+
+    def info(self, e: int) -> EpisodeInfo:
+        return episode_info(self.scenarios[e], self.tracks(e))
+
+    # --- one step ------------------------------------------------------------------------
+
+    def advance(self, x_next: ArrayLike) -> NDArray[np.float64]:
+        """Move every running episode (``active()``, in order) to its row of ``x_next``;
+        returns their step clearances (the smallest over the obstacles, swept; ``inf``
+        with none present)."""
+        idx = self.active()
+        xn = np.ascontiguousarray(x_next, dtype=np.float64).reshape(idx.size, 2)
+        t = self.t
+        if kernel.backend() == "numba":
+            kernel.jit().advance(
+                t, self.positions, self.present, self.radii, idx, self.x, xn, self.goal,
+                self.tol, self.progress, self.stuck_steps, self.robot, self.clear,
+                self.min_distance, self.min_clearance, self.first_collision,
+                self.best_goal_dist, self.best_at, self.reached, self.stuck,
+            )
+        else:
+            self._advance_numpy(idx, xn)
+        self.steps[idx] = t + 1
+        self.t = t + 1
+        return self.clear[idx, t]
+
+    def _advance_numpy(self, idx: NDArray[np.intp], xn: FloatArray) -> None:
+        t, steps = self.t, self.t + 1
+        now, nxt = self.present[idx, t], self.present[idx, steps]
+        b0, b1 = self.positions[idx, t], self.positions[idx, steps]
+        a0, a1 = self.x[idx][:, None, :], xn[:, None, :]
+        swept = swept_min_distance(a0, a1, b0, b1)
+        rel = b1 - a1  # seen only at the end of the step
+        end = np.sqrt(rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1])
+        d = np.where(nxt, np.where(now, swept, end), np.inf)
+        c = np.where(nxt, d - self.radii[idx], np.inf)
+        step_clear = c.min(axis=1, initial=np.inf)
+        self.min_distance[idx] = np.minimum(self.min_distance[idx], d.min(axis=1, initial=np.inf))
+        self.min_clearance[idx] = np.minimum(self.min_clearance[idx], step_clear)
+        hit = (step_clear < 0) & (self.first_collision[idx] < 0)
+        self.first_collision[idx[hit]] = steps
+        self.clear[idx, t] = step_clear
+        self.x[idx] = xn
+        self.robot[idx, steps] = xn
+        g = self.goal[idx] - xn
+        gd = np.sqrt(g[:, 0] * g[:, 0] + g[:, 1] * g[:, 1])
+        self.reached[idx] |= gd <= self.tol[idx]
+        better = gd < self.best_goal_dist[idx] - self.progress[idx]
+        self.best_goal_dist[idx[better]] = gd[better]
+        self.best_at[idx[better]] = steps
+        pinned = ~better & (steps - self.best_at[idx] >= self.stuck_steps[idx])
+        self.stuck[idx[pinned & ~self.reached[idx]]] = True
+
+    # --- scoring -------------------------------------------------------------------------
+
+    def result(self, e: int) -> EpisodeResult:
+        """Episode ``e`` scored (SPEC §4); final once it is done."""
+        n = int(self.steps[e])
+        traj = self.robot[e, : n + 1].copy()
+        path = float(np.linalg.norm(np.diff(traj, axis=0), axis=-1).sum())
+        cs = self.clear[e, :n].copy()
+        disc = cs < self.discomfort[e]
+        md, mc = float(self.min_distance[e]), float(self.min_clearance[e])
+        fc = int(self.first_collision[e])
+        return EpisodeResult(
+            scenario=self.scenarios[e].name,
+            planner=self.planner,
+            seed=self.seeds[e],
+            status=self.status(e),
+            steps=n,
+            time_s=n * self.dt,
+            path_length=path,
+            min_distance=md if math.isfinite(md) else float("inf"),
+            min_clearance=mc if math.isfinite(mc) else float("inf"),
+            discomfort_frequency=float(disc.mean()) if cs.size else 0.0,
+            mean_discomfort_clearance=float(cs[disc].mean()) if np.any(disc) else 0.0,
+            reached_goal=bool(self.reached[e]),
+            collided=fc >= 0,
+            first_collision_step=fc if fc >= 0 else None,
+            robot=traj,
+            tracks=self.tracks(e),
+            step_clearance=cs,
+        )
+
+
+# --- running episodes ----------------------------------------------------------------------
+
+
+def _checked_step(x_next: object, planner: str, step: int) -> FloatArray:
+    xn = np.asarray(x_next, dtype=np.float64)
+    if xn.shape != (2,) or not np.all(np.isfinite(xn)):
+        raise RuntimeError(f"planner {planner!r} returned {x_next!r} at step {step}")
+    return xn
+
+
+def run_batch(batch: BatchEpisodes, planner: Planner | Sequence[Planner]) -> BatchEpisodes:
+    """Step ``batch`` to the end. ``planner``: one planner with a kernel (all episodes in
+    one call per step), or one planner per episode (each reset and asked in turn)."""
+    spec = planner.kernel() if isinstance(planner, Planner) else None
+    if spec is not None:
+        reach = spec.reach(batch.speed, batch.dt)
+        while (idx := batch.active()).size:
+            x_next = kernel.plan_tracks(
+                spec, batch.x, batch.goal, batch.positions, batch.runs, batch.t, reach, idx,
+                MAX_HISTORY,
+            )
+            batch.advance(x_next)
+        return batch
+    planners = [planner] * batch.n_episodes if isinstance(planner, Planner) else list(planner)
+    if len(planners) != batch.n_episodes:
+        raise ValueError(f"planner: {len(planners)} planners for {batch.n_episodes} episodes")
+    for e, p in enumerate(planners):
+        p.reset(batch.info(e))
+    while (idx := batch.active()).size:
+        x_next = np.empty((idx.size, 2))
+        for i, e in enumerate(idx):
+            histories, _ = batch.observe(int(e))
+            sc = batch.scenarios[e]
+            out = planners[e].plan(batch.x[e].copy(), sc.goal, histories, batch.dt)
+            x_next[i] = _checked_step(out, batch.planner, batch.t)
+        batch.advance(x_next)
+    return batch
+
+
+def _resolve_planner(planner: str | Planner, params: dict[str, Any]) -> Planner:
+    if isinstance(planner, str):
+        return make_planner(planner, **params)
+    if params:
+        raise ValueError("params: only allowed when planner is given by name")
+    if not isinstance(planner, Planner):
+        raise ValueError(f"planner: expected a name or a Planner, got {planner!r}")
+    return planner
+
+
+def _episode_tracks(
+    scenarios: list[Scenario], seeds: list[int]
+) -> list[ObstacleTracks] | BatchTracks:
+    """The obstacles of the episodes: batched when they share a scenario whose obstacles
+    have a ``batch`` method, else one seed at a time."""
+    first = scenarios[0]
+    gen = getattr(first.obstacles, "batch", None)
+    if gen is not None and len(seeds) > 1 and all(s is first for s in scenarios):
+        out = gen(seeds)
+        if not isinstance(out, BatchTracks):
+            raise ValueError(f"scenario.obstacles.batch: returned {type(out).__name__}")
+        return out
+    tracks = []
+    for s, seed in zip(scenarios, seeds, strict=True):
+        t = s.obstacles(seed)
+        if not isinstance(t, ObstacleTracks):
+            raise ValueError(f"scenario.obstacles: returned {type(t).__name__}, not tracks")
+        tracks.append(t)
+    return tracks
+
+
+def _batches(
+    scenarios: list[Scenario], chunk: int
+) -> list[NDArray[np.intp]]:
+    """Episode indices grouped by ``dt``, in chunks of at most ``chunk``, in order."""
+    groups: dict[float, list[int]] = {}
+    for i, s in enumerate(scenarios):
+        groups.setdefault(float(s.dt), []).append(i)
+    out = []
+    for idx in groups.values():
+        arr = np.array(idx, dtype=np.intp)
+        out += [arr[i : i + chunk] for i in range(0, arr.size, chunk)]
+    return out
+
+
+def _scenarios_and_seeds(
+    scenario: Scenario | Sequence[Scenario], seeds: Sequence[int] | int
+) -> tuple[list[Scenario], list[int]]:
+    seed_list = [int(seeds)] if isinstance(seeds, int | np.integer) else list(seeds)
+    seed_list = [positive_int(s, "seed", allow_zero=True) for s in seed_list]
+    if isinstance(scenario, Scenario):
+        scenarios = [scenario] * len(seed_list)
+    else:
+        scenarios = list(scenario)
+        if len(scenarios) != len(seed_list):
+            raise ValueError(f"scenario: {len(scenarios)} scenarios for {len(seed_list)} seeds")
+    for s in scenarios:
+        if not isinstance(s, Scenario):
+            raise ValueError(f"scenario: expected a Scenario, got {type(s).__name__}")
+    return scenarios, seed_list
+
+
+def simulate_batch(
+    scenario: Scenario | Sequence[Scenario],
+    planner: str | Planner = "paper",
+    seeds: Sequence[int] | int = 0,
+    *,
+    tracks: Sequence[ObstacleTracks] | None = None,
+    chunk: int = DEFAULT_CHUNK,
+    **params: Any,
+) -> list[EpisodeResult]:
+    """Run seeded episodes together; one :class:`EpisodeResult` per seed, in order.
+
+    Parameters
+    ----------
+    scenario : one scenario for every seed, or one per seed (any mix; episodes are grouped
+        by ``dt``).
+    planner : a registered name (``params`` go to :func:`~probavoid.planners.make_planner`)
+        or an instance. A planner with a :meth:`~probavoid.planners.Planner.kernel` plans
+        all episodes in one call per step; any other is copied once per episode (with one
+        episode, the instance itself is used, as :func:`probavoid.simulate` does).
+    seeds : the episodes' seeds (one int: one episode).
+    tracks : the episodes' obstacle motion, if already generated (one per seed).
+    chunk : at most this many episodes in memory at once.
+
+    The results equal :func:`probavoid.simulate` of each seed alone, to the last bit for
+    the batched planners (``tests/test_batch.py``), whatever the batch size.
+    """
+    scenarios, seed_list = _scenarios_and_seeds(scenario, seeds)
+    chunk = positive_int(chunk, "chunk")
+    proto = _resolve_planner(planner, params)
+    if tracks is not None and len(tracks) != len(seed_list):
+        raise ValueError(f"tracks: {len(tracks)} given for {len(seed_list)} seeds")
+    results: list[EpisodeResult | None] = [None] * len(seed_list)
+    for idx in _batches(scenarios, chunk):
+        sc = [scenarios[i] for i in idx]
+        seeds_i = [seed_list[i] for i in idx]
+        tr = [tracks[i] for i in idx] if tracks is not None else _episode_tracks(sc, seeds_i)
+        batch = BatchEpisodes(sc, tr, seeds_i, proto.name)
+        if proto.kernel() is not None:
+            if len(seed_list) == 1:
+                proto.reset(batch.info(0))  # as the loop would (its info, its speed)
+            run_batch(batch, proto)
+        elif len(seed_list) == 1 and not isinstance(planner, str):
+            run_batch(batch, [proto])
+        elif isinstance(planner, str):
+            run_batch(batch, [make_planner(planner, **params) for _ in idx])
+        else:
+            run_batch(batch, [copy.deepcopy(proto) for _ in idx])
+        for k, i in enumerate(idx):
+            results[i] = batch.result(k)
+    return [r for r in results if r is not None]
+
+
+# --- studies: many episodes, aggregated on the fly -----------------------------------------
+
+
+@dataclass
+class StudySummary:
+    """The bench metrics (SPEC §5) of a study, accumulated chunk by chunk.
+
+    Rates over all episodes; ``mean_time_s``, ``mean_path_length`` over the successful
+    ones; ``mean_min_clearance`` over all (finite values); ``discomfort_frequency`` =
+    discomfort steps / all steps — as :func:`probavoid.bench.summarize`.
+    """
+
+    episodes: int = 0
+    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(STATUSES, 0))
+    steps: int = 0
+    obstacle_steps: int = 0
+    discomfort_steps: int = 0
+    _time_sum: float = 0.0
+    _path_sum: float = 0.0
+    _clear_sum: float = 0.0
+    _clear_n: int = 0
+
+    def add(self, batch: BatchEpisodes) -> None:
+        """Fold a finished batch in."""
+        codes = batch.status_codes()
+        for i, name in enumerate(STATUSES):
+            self.counts[name] += int((codes == i).sum())
+        steps = batch.steps
+        self.episodes += batch.n_episodes
+        self.steps += int(steps.sum())
+        alive = np.arange(batch.clear.shape[1])[None, :] < steps[:, None]
+        n_obs = batch.present[:, :-1].sum(axis=2)  # obstacles seen at the start of a step
+        self.obstacle_steps += int((n_obs * alive).sum())
+        disc = (batch.clear < batch.discomfort[:, None]) & alive
+        self.discomfort_steps += int(disc.sum())
+        ok = codes == 0
+        self._time_sum += float((steps[ok] * batch.dt).sum())
+        moves = np.diff(batch.robot, axis=1)
+        lengths = np.where(alive, np.linalg.norm(np.nan_to_num(moves), axis=-1), 0.0)
+        self._path_sum += float(lengths.sum(axis=1)[ok].sum())
+        finite = np.isfinite(batch.min_clearance)
+        self._clear_sum += float(batch.min_clearance[finite].sum())
+        self._clear_n += int(finite.sum())
+
+    def rate(self, status: Status) -> float:
+        return self.counts[status] / self.episodes if self.episodes else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        """The keys of ``probavoid bench --json`` (SPEC §5), plus step counts."""
+        ok = self.counts["success"]
+        return {
+            "episodes": self.episodes,
+            **{f"{s}_rate": self.rate(s) for s in STATUSES},
+            "mean_time_s": self._time_sum / ok if ok else None,
+            "mean_path_length": self._path_sum / ok if ok else None,
+            "mean_min_clearance": self._clear_sum / self._clear_n if self._clear_n else None,
+            "discomfort_frequency": self.discomfort_steps / self.steps if self.steps else 0.0,
+            "steps": self.steps,
+            "obstacle_steps": self.obstacle_steps,
+        }
+
+
+def run_study(
+    scenario: Scenario,
+    planner: str | Planner,
+    seeds: Sequence[int],
+    *,
+    chunk: int = 10_000,
+    on_chunk: Callable[[int, int], None] | None = None,
+    **params: Any,
+) -> StudySummary:
+    """Every seed of ``seeds`` run and folded into one :class:`StudySummary`, ``chunk``
+    episodes at a time: memory stays bounded by one chunk whatever the number of episodes
+    (no per-episode results are kept). ``on_chunk(done, total)`` reports progress.
+
+    A planner without a kernel works too (one instance per episode), slowly.
+    """
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+    chunk = positive_int(chunk, "chunk")
+    proto = _resolve_planner(planner, params)
+    seed_list = seeds if isinstance(seeds, range) else list(seeds)
+    total = len(seed_list)
+    summary = StudySummary()
+    for lo in range(0, total, chunk):
+        part = [int(s) for s in seed_list[lo : lo + chunk]]
+        sc = [scenario] * len(part)
+        batch = BatchEpisodes(scenario, _episode_tracks(sc, part), part, proto.name)
+        if proto.kernel() is not None:
+            run_batch(batch, proto)
+        else:
+            run_batch(batch, [copy.deepcopy(proto) for _ in part])
+        summary.add(batch)
+        del batch
+        if on_chunk is not None:
+            on_chunk(min(lo + chunk, total), total)
+    return summary
