@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from probavoid.planners.base import make_planner
+from probavoid.sim.batch import simulate_batch
 from probavoid.sim.engine import EpisodeResult, simulate
 from probavoid.sim.scenario import ObstacleTracks, Scenario
 
@@ -89,8 +90,9 @@ def suite_episodes(
             raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
         patterns = PATTERNS if pattern is None else (pattern,)
         assert n is not None
+        scenarios = {p: paper_scenario(p) for p in patterns}  # shared: tracks batch
         return [
-            EpisodeSpec(suite, paper_scenario(p), s, p)
+            EpisodeSpec(suite, scenarios[p], s, p)
             for p in patterns
             for s in range(first_seed, first_seed + n)
         ]
@@ -153,24 +155,57 @@ def run_bench(
     params: dict[str, dict[str, Any]] | None = None,
     on_episode: Callable[[dict[str, Any]], None] | None = None,
     skip: Callable[[EpisodeSpec, str], bool] | None = None,
+    chunk: int = 500,
 ) -> pd.DataFrame:
-    """Every planner on every episode; the obstacle motion of an episode is generated once
-    and shared by all planners. ``on_episode`` is called with each finished row."""
+    """Every planner on every episode, on the batch engine (:func:`simulate_batch`), ``chunk``
+    episodes at a time; the obstacle motion of an episode is generated once and shared by
+    all planners. Rows come in the order of ``specs``, then ``planners``; ``on_episode`` is
+    called with each finished row (a chunk's rows at once, when the chunk is done)."""
     params = params or {}
     for p in planners:
         make_planner(p, **params.get(p, {}))  # fail fast on a bad name or parameter
     rows = []
-    for spec in specs:
-        todo = [p for p in planners if skip is None or not skip(spec, p)]
-        if not todo:
-            continue
-        tracks = spec.scenario.obstacles(spec.seed)
-        for p in todo:
-            row = row_of(spec, run_episode(spec, p, params.get(p), tracks))
-            rows.append(row)
-            if on_episode is not None:
-                on_episode(row)
+    for lo in range(0, len(specs), chunk):
+        block = list(specs[lo : lo + chunk])
+        todo = [[p for p in planners if skip is None or not skip(s, p)] for s in block]
+        need = [i for i, t in enumerate(todo) if t]
+        tracks = _shared_tracks([block[i] for i in need])
+        results: dict[tuple[int, str], EpisodeResult] = {}
+        for p in planners:
+            sel = [k for k, i in enumerate(need) if p in todo[i]]
+            if not sel:
+                continue
+            res = simulate_batch(
+                [block[need[k]].scenario for k in sel], p, [block[need[k]].seed for k in sel],
+                tracks=[tracks[k] for k in sel], chunk=chunk, **params.get(p, {}),
+            )
+            results.update(((need[k], p), r) for k, r in zip(sel, res, strict=True))
+        for i in need:
+            for p in todo[i]:
+                row = row_of(block[i], results[(i, p)])
+                rows.append(row)
+                if on_episode is not None:
+                    on_episode(row)
     return pd.DataFrame(rows)
+
+
+def _shared_tracks(specs: Sequence[EpisodeSpec]) -> list[ObstacleTracks]:
+    """The obstacle motion of each episode, generated once (vectorised for the episodes
+    of a scenario whose obstacles have a ``batch`` method)."""
+    out: list[ObstacleTracks | None] = [None] * len(specs)
+    groups: dict[int, list[int]] = {}
+    for i, s in enumerate(specs):
+        groups.setdefault(id(s.scenario), []).append(i)
+    for idx in groups.values():
+        gen = getattr(specs[idx[0]].scenario.obstacles, "batch", None)
+        if gen is not None and len(idx) > 1:
+            batch = gen([specs[i].seed for i in idx])
+            for e, i in enumerate(idx):
+                out[i] = batch.episode(e)
+        else:
+            for i in idx:
+                out[i] = specs[i].scenario.obstacles(specs[i].seed)
+    return [t for t in out if t is not None]
 
 
 def _mean(values: Iterable[float]) -> float | None:

@@ -25,13 +25,22 @@ same obstacle path whatever the planner.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-from probavoid.sim.scenario import ObstacleTracks, Scenario
+from probavoid.sim.scenario import BatchTracks, ObstacleTracks, Scenario
 
-__all__ = ["PATTERNS", "PAPER_PATTERNS", "paper_scenario", "paper_tracks"]
+__all__ = [
+    "PATTERNS",
+    "PAPER_PATTERNS",
+    "PaperObstacles",
+    "paper_scenario",
+    "paper_tracks",
+    "paper_tracks_batch",
+]
 
 PAPER_PATTERNS = ("linear", "random-speed", "random-heading", "random")
 PATTERNS = PAPER_PATTERNS + ("multi",)
@@ -64,26 +73,66 @@ _RANDOM = {
 }
 
 
-def paper_tracks(pattern: str, seed: int, steps: int = MAX_STEPS) -> ObstacleTracks:
-    """The obstacle paths of ``pattern`` for ``seed``: ``steps + 1`` samples."""
-    if pattern not in _RANDOM:
-        raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
-    obstacles = _MULTI if pattern == "multi" else _SINGLE
-    n = len(obstacles)
+def _draws(pattern: str, seed: int, steps: int, n: int) -> tuple[NDArray, NDArray]:
+    """Per-step speeds and heading offsets (degrees), ``(steps, n)`` each."""
     rand_speed, rand_heading = _RANDOM[pattern]
     rng = np.random.default_rng(seed)
     speed = rng.uniform(0.0, MAX_SPEED, (steps, n)) if rand_speed else np.full((steps, n), SPEED)
-    nominal = np.array([o.heading_deg for o in obstacles])
     offset = (
         rng.uniform(-HEADING_SPREAD_DEG, HEADING_SPREAD_DEG, (steps, n))
         if rand_heading
         else np.zeros((steps, n))
     )
+    return speed, offset
+
+
+def _positions(obstacles: tuple[_Obstacle, ...], speed: NDArray, offset: NDArray) -> NDArray:
+    """``(..., steps + 1, n, 2)`` paths from ``speed, offset (..., steps, n)``."""
+    nominal = np.array([o.heading_deg for o in obstacles])
     heading = np.deg2rad(nominal + offset)
     moves = (speed * DT)[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
     start = np.array([o.start for o in obstacles])
-    positions = np.concatenate([start[None], start[None] + np.cumsum(moves, axis=0)], axis=0)
+    path = start + np.cumsum(moves, axis=-3)
+    return np.concatenate([np.broadcast_to(start, path[..., :1, :, :].shape), path], axis=-3)
+
+
+def _check_pattern(pattern: str) -> tuple[_Obstacle, ...]:
+    if pattern not in _RANDOM:
+        raise ValueError(f"pattern: unknown name {pattern!r} (known: {', '.join(PATTERNS)})")
+    return _MULTI if pattern == "multi" else _SINGLE
+
+
+def paper_tracks(pattern: str, seed: int, steps: int = MAX_STEPS) -> ObstacleTracks:
+    """The obstacle paths of ``pattern`` for ``seed``: ``steps + 1`` samples."""
+    obstacles = _check_pattern(pattern)
+    n = len(obstacles)
+    positions = _positions(obstacles, *_draws(pattern, seed, steps, n))
     return ObstacleTracks(positions, np.ones(positions.shape[:2], bool), np.full(n, RADIUS))
+
+
+def paper_tracks_batch(pattern: str, seeds: Sequence[int], steps: int = MAX_STEPS) -> BatchTracks:
+    """:func:`paper_tracks` of many seeds at once (the same numbers, vectorised)."""
+    obstacles = _check_pattern(pattern)
+    n, E = len(obstacles), len(seeds)
+    speed, offset = np.empty((E, steps, n)), np.empty((E, steps, n))
+    for e, seed in enumerate(seeds):
+        speed[e], offset[e] = _draws(pattern, int(seed), steps, n)
+    positions = _positions(obstacles, speed, offset)
+    return BatchTracks(positions, np.ones(positions.shape[:3], bool), np.full((E, n), RADIUS))
+
+
+@dataclass(frozen=True)
+class PaperObstacles:
+    """``seed -> paper_tracks(pattern, seed, steps)``, with ``batch(seeds)`` vectorised."""
+
+    pattern: str
+    steps: int = MAX_STEPS
+
+    def __call__(self, seed: int) -> ObstacleTracks:
+        return paper_tracks(self.pattern, seed, self.steps)
+
+    def batch(self, seeds: Sequence[int]) -> BatchTracks:
+        return paper_tracks_batch(self.pattern, seeds, self.steps)
 
 
 def paper_scenario(pattern: str, max_steps: int = MAX_STEPS) -> Scenario:
@@ -94,7 +143,7 @@ def paper_scenario(pattern: str, max_steps: int = MAX_STEPS) -> Scenario:
         name=pattern,
         start=np.array(START),
         goal=np.array(GOAL),
-        obstacles=lambda seed: paper_tracks(pattern, seed, max_steps),
+        obstacles=PaperObstacles(pattern, max_steps),
         robot_radius=RADIUS,
         robot_speed=SPEED,
         dt=DT,
