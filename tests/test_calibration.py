@@ -11,12 +11,14 @@ import pytest
 from typer.testing import CliRunner
 
 from probavoid.calibration import (
+    FIT_START,
     CalibratedModel,
     calibrated_covariance,
     calibrated_region,
     evaluate_model,
     fit_calibration,
     gaussian_nll,
+    loso_calibration,
     nelder_mead,
 )
 from probavoid.cli import app
@@ -40,7 +42,7 @@ def write_file(tmp_path: Path, seed: int = 0, peds: int = 12, frames: int = 40) 
 
 
 def test_static_obstacle_gets_floor_and_growth_only() -> None:
-    m = CalibratedModel(floor=0.05, growth=0.1, growth_power=2.0)
+    m = CalibratedModel(floor=0.05, growth=0.1, growth_power=2.0, residual_horizons=0, scale=1.0)
     cov = calibrated_covariance(np.zeros((1, 2)), [1, 2], dt=0.5, model=m)
     expected = [0.05**2 + 0.01 * t**2 for t in (0.5, 1.0)]
     np.testing.assert_allclose(cov[:, 0, 0], expected)
@@ -49,7 +51,8 @@ def test_static_obstacle_gets_floor_and_growth_only() -> None:
 
 def test_speed_term_is_along_the_heading() -> None:
     m = CalibratedModel(floor=0.0, noise_gain=0.0, growth=0.0, accel_gain=0.0,
-                        speed_gain=0.1, speed_power=2.0, speed_time_power=2.0, cross_ratio=0.25)
+                        speed_gain=0.1, speed_power=2.0, speed_time_power=2.0, cross_ratio=0.25,
+                        residual_horizons=0, scale=1.0)
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])  # 1 m/s along x, dt = 1
     cov = calibrated_covariance(hist, 3, dt=1.0, model=m)
     along = 0.01 * 1.0 * 9.0
@@ -58,7 +61,7 @@ def test_speed_term_is_along_the_heading() -> None:
 
 def test_noise_term_follows_second_differences() -> None:
     m = CalibratedModel(floor=0.0, noise_gain=1.0, noise_power=2.0, speed_gain=0.0,
-                        growth=0.0, accel_gain=0.0)
+                        growth=0.0, accel_gain=0.0, residual_horizons=0, scale=1.0)
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.2], [3.0, 0.0]])
     # second differences (0, 0.2), (0, -0.4): second moment yy = (0.04 + 0.16) / 2 = 0.1
     cov = calibrated_covariance(hist, 2, dt=1.0, model=m)
@@ -159,3 +162,119 @@ def test_cli_fit_prints_the_model(tmp_path: Path) -> None:
     obj = json.loads(res.stdout)
     assert set(obj["model"]) >= {"floor", "noise_gain", "speed_gain", "growth"}
     assert "synthetic0" in obj["coverage"]
+
+
+def test_adaptation_scales_by_the_tracks_own_one_step_residuals() -> None:
+    # Σ_0 = I (floor 1, nothing else); past one-step residuals = second differences.
+    m = CalibratedModel(floor=1.0, noise_gain=0.0, speed_gain=0.0, growth=0.0, accel_gain=0.0,
+                        residual_horizons=1, prior_strength=2.0, scale=3.0)
+    hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.2], [3.0, 0.0]])
+    # residuals (0, 0.2), (0, -0.4): sum of m^2 = 0.2; λ = (2 + 0.2) / (2 + 2 * 2) = 0.3667
+    cov = calibrated_covariance(hist, [1, 5], dt=1.0, model=m)
+    np.testing.assert_allclose(cov, np.broadcast_to(3.0 * (2.2 / 6.0) * np.eye(2), (2, 2, 2)))
+    off = calibrated_covariance(hist, [1, 5], dt=1.0, model=m.base())
+    np.testing.assert_allclose(off, np.broadcast_to(np.eye(2), (2, 2, 2)))
+
+
+def test_longer_residuals_enter_only_from_their_horizon_on() -> None:
+    m = CalibratedModel(floor=1.0, noise_gain=0.0, speed_gain=0.0, growth=0.0, accel_gain=0.0,
+                        residual_horizons=2, prior_strength=1.0, scale=1.0)
+    hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 1.0]])
+    # 1-step residuals (0, 0), (0, 1); the 2-step one predicts r_3 from r_0, r_1: (0, 1)
+    cov = calibrated_covariance(hist, [1, 2, 3], dt=1.0, model=m)
+    np.testing.assert_allclose(cov[:, 0, 0], [(1 + 1) / (1 + 4), (1 + 2) / (1 + 6), 3 / 7])
+
+
+def test_erratic_track_gets_a_wider_region_than_a_smooth_one() -> None:
+    t = np.arange(8.0)
+    smooth = np.stack([0.5 * t, 0 * t], axis=-1)
+    erratic = smooth + np.array([[0, 0], [0, .1], [0, -.1], [0, .1], [0, -.1], [0, .1], [0, -.1],
+                                 [0, 0]])
+    erratic[-1] = erratic[-2] + (smooth[-1] - smooth[-2])  # same last velocity
+    c_s = calibrated_covariance(smooth, 4, dt=0.4)
+    c_e = calibrated_covariance(erratic, 4, dt=0.4)
+    assert np.linalg.det(c_e) > 4 * np.linalg.det(c_s)
+
+
+def test_static_person_keeps_a_calibrated_floor() -> None:
+    m = CalibratedModel()
+    cov = calibrated_covariance(np.ones((8, 2)), np.arange(1, 13), dt=0.4, model=m)
+    base = calibrated_covariance(np.ones((8, 2)), np.arange(1, 13), dt=0.4, model=m.base())
+    n = 6  # one-step residuals in 8 positions
+    factor = m.scale * m.prior_strength / (m.prior_strength + 2 * n)
+    np.testing.assert_allclose(cov, factor * base)
+    assert np.all(np.linalg.eigvalsh(cov) > 1e-5)
+    assert np.all(np.diff(cov[:, 0, 0]) > 0)  # grows with the horizon (may start walking)
+
+
+@pytest.mark.parametrize("length", [1, 2, 3, 8, 30])
+def test_outputs_are_finite_symmetric_psd_for_any_history(length: int) -> None:
+    rng = np.random.default_rng(length)
+    hist = np.concatenate([
+        rng.normal(size=(5, length, 2)).cumsum(axis=-2),
+        np.zeros((1, length, 2)),  # static
+        np.broadcast_to(np.arange(length)[:, None] * [0.4, 0.0], (1, length, 2)),  # exact CV
+        1e6 * rng.normal(size=(1, length, 2)),  # wild
+    ])
+    cov = calibrated_covariance(hist, np.arange(1, 13), dt=0.4)
+    assert cov.shape == (8, 12, 2, 2) and np.all(np.isfinite(cov))
+    np.testing.assert_array_equal(cov, np.swapaxes(cov, -1, -2))
+    assert np.all(np.linalg.eigvalsh(cov) > 0)
+
+
+def test_bad_adaptation_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="residual_horizons"):
+        CalibratedModel(residual_horizons=-1)
+    with pytest.raises(ValueError, match="prior_strength"):
+        CalibratedModel(prior_strength=0.0)
+    with pytest.raises(ValueError, match="cannot fit"):
+        fit_calibration([Path("x")], parameters=("residual_horizons",))
+
+
+DEV = Path(__file__).resolve().parents[2] / "shared" / "data" / "ethucy"
+DEV_FILES = sorted(DEV.glob("*.txt")) if DEV.is_dir() else []
+
+
+@pytest.mark.skipif(not DEV_FILES, reason="development scenes not available")
+@pytest.mark.parametrize("path", DEV_FILES, ids=lambda p: p.stem)
+def test_defaults_are_calibrated_on_each_development_scene(path: Path) -> None:
+    from probavoid.evaluate import evaluate_prediction
+
+    res = evaluate_model(path, "calibrated")
+    for h in ("1", "4", "8", "12"):
+        assert abs(res["coverage"][h] - res["nominal"]) <= 0.03, (h, res["coverage"][h])
+    ref = evaluate_prediction(path)  # the mean is eq (1): ADE/FDE unchanged
+    assert res["ade"] == ref["ade"] and res["fde"] == ref["fde"]
+    assert math.isfinite(res["nll"])
+
+
+def test_defaults_come_from_fit_start() -> None:
+    d, s = CalibratedModel().to_dict(), FIT_START.to_dict()
+    from probavoid.calibration import FIT_PARAMETERS
+
+    assert {k for k in d if d[k] != s[k]} <= set(FIT_PARAMETERS)
+
+
+def test_loso_scores_each_scene_with_a_model_fitted_without_it(tmp_path: Path) -> None:
+    a, b = write_file(tmp_path, seed=0), write_file(tmp_path, seed=1)
+    res = loso_calibration([a, b], parameters=("scale",), max_evals=40)
+    assert set(res.held_out) == {"synthetic0", "synthetic1"}
+    only_b = fit_calibration([b], parameters=("scale",), max_evals=40).model
+    assert res.models["synthetic0"] == only_b
+    assert res.held_out["synthetic0"]["coverage"] == evaluate_model(
+        a, "calibrated", calibration=only_b)["coverage"]
+    with pytest.raises(ValueError, match="at least two"):
+        loso_calibration([a])
+
+
+def test_cli_fit_loso_json(tmp_path: Path) -> None:
+    a, b = write_file(tmp_path, seed=0), write_file(tmp_path, seed=1)
+    res = CliRunner().invoke(app, ["fit", "--data", str(a), "--data", str(b), "--max-evals",
+                                   "20", "--loso", "--json"])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert set(obj["loso"]) == {"synthetic0", "synthetic1"}
+    assert set(obj["loso"]["synthetic1"]["coverage"]) == {str(h) for h in range(1, 13)}
+    res = CliRunner().invoke(app, ["fit", "--data", str(a), "--data", str(b), "--max-evals",
+                                   "20", "--loso"])
+    assert res.exit_code == 0 and "Leave-one-scene-out" in res.output

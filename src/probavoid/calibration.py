@@ -24,13 +24,33 @@ centre (eq 1, ``r_i + h (r_i - r_{i-1})``) is kept; its covariance at horizon ``
 
 Units are metres and seconds, so the same model serves any observation interval ``dt``.
 
+Per-track adaptation. ``Σ(h)`` above is the global model ``Σ_0(h)``; the region uses
+``c λ_h Σ_0(h)``, where ``λ_h`` is the track's own scale, estimated from its past residuals
+of eq (1) — observed positions only, so it is available at prediction time::
+
+    λ_h = (ν + Σ_j e_j^T Σ_0(h_j)^-1 e_j) / (ν + 2 n_h)
+
+over its past ``h_j``-step residuals ``e_j`` (``h_j <= min(h, R)``, one-step always) within
+the last ``obs_window + 1`` positions: the posterior mean of an inverse-gamma scale with
+``ν`` pseudo-observations of the global model (a Student-t / empirical-Bayes shrinkage of
+the global model toward the track's residual scale). A track whose recent motion is
+erratic gets a wider region, a smooth or interpolated one a narrower one; a static person
+(all residuals zero) keeps the calibrated floor ``c ν/(ν + 2n) Σ_0`` (floor and growth
+terms: starting to walk). ``R = 0`` switches the adaptation off (``λ = 1``).
+
 The defaults of :class:`CalibratedModel` are the values fitted by ``probavoid fit`` on the
-three development scenes (``shared/data/ethucy``: ETH, Hotel, Zara 1) and on nothing else:
-the fit maximises calibration — it minimises, over scenes weighted equally and horizons
-1..12, the squared difference between the coverage of the k-sigma region (a smoothed
-indicator) and the nominal ``1 - exp(-k^2/2)``, plus a small negative-log-likelihood term
-that picks the sharpest of equally calibrated models — with a Nelder–Mead search over the
-logarithms of the gains. Re-run it with ``probavoid fit --json``.
+three development scenes (``shared/data/ethucy``: ETH, Hotel, Zara 1) and on nothing else,
+from :data:`FIT_START` (``R = 1``; ``S_acc`` and acceleration terms off — their
+information enters through ``λ``; isotropic speed term), over the seven parameters of
+:data:`FIT_PARAMETERS`. The fit maximises calibration — it minimises, over scenes weighted
+equally and horizons 1..12, the squared difference between the coverage of the k-sigma
+region (a smoothed indicator) and the nominal ``1 - exp(-k^2/2)``, plus a small
+negative-log-likelihood term that picks the sharpest of equally calibrated models — with a
+Nelder–Mead search over the logarithms of the gains. Re-run it with ``probavoid fit
+--json``; ``probavoid fit --loso`` prints the leave-one-scene-out table (fit on two
+scenes, score the third), the estimate of the coverage on an unseen scene. ``R`` was
+chosen by that table: ``R = 1`` generalised best (``R = 4, 6`` fit as well in-sample but
+held out Hotel at 0.95–0.99 from h = 4 on).
 """
 
 from __future__ import annotations
@@ -60,12 +80,18 @@ __all__ = [
     "evaluate_model",
     "fit_calibration",
     "gaussian_nll",
+    "loso_calibration",
+    "LosoResult",
     "nelder_mead",
 ]
 
 FloatArray = NDArray[np.float64]
 PredictionModel = Literal["paper", "calibrated"]
 MODELS: tuple[PredictionModel, ...] = ("paper", "calibrated")
+
+
+_INTEGER_FIELDS = {"obs_window", "residual_horizons"}
+_NONZERO_FIELDS = {"prior_strength", "scale"}
 
 
 @dataclass(frozen=True)
@@ -86,31 +112,46 @@ class CalibratedModel:
     growth, growth_power : isotropic growth, m / s^(growth_power/2), and its exponent.
     accel_gain, accel_power : observed-acceleration term, s^(2 - accel_power/2), exponent.
     obs_window : movements the statistics use (7 = all of 8 observed positions).
+    residual_horizons : ``R``, the longest of the track's own past ``h'``-step residuals
+        that rescale its covariance (0: no per-track adaptation, ``λ = 1``).
+    prior_strength : ``ν``, pseudo-observations of the global model in the per-track
+        scale ``λ`` (shrinkage; large: trust the global model).
+    scale : ``c``, a global multiplier of the whole covariance.
     """
 
-    floor: float = 0.0
-    noise_gain: float = 2.35
+    floor: float = 0.00654186
+    noise_gain: float = 0.0
     noise_power: float = 1.57
-    speed_gain: float = 0.176
+    speed_gain: float = 0.0597186
     speed_power: float = 2.0
-    speed_time_power: float = 3.31
-    cross_ratio: float = 0.082
-    growth: float = 0.0159
-    growth_power: float = 1.17
-    accel_gain: float = 0.136
+    speed_time_power: float = 3.44086
+    cross_ratio: float = 1.0
+    growth: float = 0.0381006
+    growth_power: float = 1.27679
+    accel_gain: float = 0.0
     accel_power: float = 1.58
     obs_window: int = 7
+    residual_horizons: int = 1
+    prior_strength: float = 5.38842
+    scale: float = 1.80828
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            if f.name == "obs_window":
+            if f.name in _INTEGER_FIELDS:
                 continue
-            positive(getattr(self, f.name), f.name, allow_zero=True)
+            positive(getattr(self, f.name), f.name, allow_zero=f.name not in _NONZERO_FIELDS)
         if int(self.obs_window) != self.obs_window or self.obs_window < 1:
             raise ValueError(f"obs_window: must be a positive integer, got {self.obs_window!r}")
+        r = self.residual_horizons
+        if isinstance(r, bool) or int(r) != r or r < 0:
+            raise ValueError(f"residual_horizons: must be an integer >= 0, got {r!r}")
 
     def to_dict(self) -> dict[str, float]:
         return dataclasses.asdict(self)
+
+    def base(self) -> CalibratedModel:
+        """The same model without the per-track adaptation and global scale (``Σ_0``)."""
+        return dataclasses.replace(self, residual_horizons=0, prior_strength=1.0, scale=1.0)
 
 
 def _features(
@@ -165,6 +206,68 @@ def _covariance_from_features(
     return np.asarray(sig, dtype=np.float64)
 
 
+Features = tuple[FloatArray, FloatArray, FloatArray]
+
+
+@dataclass(frozen=True)
+class _TrackFeatures:
+    """Everything the covariance needs from a batch of histories (parameter-free)."""
+
+    now: Features
+    #: one entry per past residual: (h', features at the prediction time, residual (..., 2))
+    past: list[tuple[int, Features, FloatArray]]
+
+
+def _track_features(history: FloatArray, m: CalibratedModel, dt: float) -> _TrackFeatures:
+    """Features now and, for the adaptation, every past ``h'``-step residual of eq (1),
+    ``r_k - r_{k-h'} - h' (r_{k-h'} - r_{k-h'-1})``, ``h' = 1..R``, within the last
+    ``obs_window + 1`` positions, with the features of the history ending at ``r_{k-h'}``."""
+    now = _features(history, m.obs_window, dt)
+    recent = history[..., -(m.obs_window + 1) :, :]
+    n = recent.shape[-2]
+    past = []
+    for hp in range(1, m.residual_horizons + 1):
+        for k in range(hp + 1, n):  # 0-based index of the position being predicted
+            prefix = recent[..., : k - hp + 1, :]
+            res = recent[..., k, :] - predict_mean(prefix, hp)
+            past.append((hp, _features(prefix, m.obs_window, dt), res))
+    return _TrackFeatures(now, past)
+
+
+def _adaptive_covariance(
+    tf: _TrackFeatures, horizons: FloatArray, dt: float, m: CalibratedModel
+) -> FloatArray:
+    """``c λ_h Σ_0(h)``, ``(..., H, 2, 2)``: the global covariance ``Σ_0`` (the formula of the
+    module docstring) times the track's own scale ``λ_h`` and the global ``c``.
+
+    ``λ_h = (ν + Σ_j m_j^2) / (ν + 2 n_h)``: the empirical-Bayes (inverse-gamma posterior
+    mean) estimate of how much larger the track's errors are than ``Σ_0`` says, from its
+    past ``h'``-step residuals ``e_j`` with ``h' <= h`` (all ``h' <= R`` beyond ``R``; the
+    one-step residuals always), ``m_j^2 = e_j^T Σ_0(h')^-1 e_j`` (two degrees of freedom
+    each), shrunk toward 1 with ``ν`` pseudo-observations. No residual: ``λ = 1``.
+    """
+    base = m.base()
+    vel, s_acc, accel = tf.now
+    cov = _covariance_from_features(vel, s_acc, accel, horizons, dt, base)
+    if m.residual_horizons > 0 and tf.past:
+        nu = m.prior_strength
+        num = np.full(cov.shape[:-2], nu)
+        den = np.full(cov.shape[:-2], nu)
+        for hp, (pv, ps, pa), res in tf.past:
+            c0 = _covariance_from_features(pv, ps, pa, np.array([float(hp)]), dt, base)
+            m2, _ = _mahalanobis_and_logdet(res, c0[..., 0, :, :])
+            m2 = np.minimum(np.where(np.isfinite(m2), m2, _M2_CAP), _M2_CAP)
+            use = (horizons >= hp) | (hp == 1)
+            num = num + np.where(use, m2[..., None], 0.0)
+            den = den + np.where(use, 2.0, 0.0)
+        cov = cov * (num / den)[..., None, None]
+    return np.asarray(m.scale * cov, dtype=np.float64)
+
+
+#: A past residual counts at most this Mahalanobis square (finite where ``Σ_0`` is singular).
+_M2_CAP = 1e4
+
+
 def calibrated_covariance(
     history: ArrayLike,
     horizons: int | Sequence[int] | ArrayLike,
@@ -190,8 +293,7 @@ def calibrated_covariance(
     hs = np.atleast_1d(np.asarray(horizons, dtype=np.float64))
     if hs.ndim != 1 or np.any(hs < 1) or np.any(hs != np.round(hs)):
         raise ValueError(f"horizons: must be positive integers, got {horizons!r}")
-    vel, s_acc, accel = _features(hist, m.obs_window, dt)
-    cov = _covariance_from_features(vel, s_acc, accel, hs, dt, m)
+    cov = _adaptive_covariance(_track_features(hist, m, dt), hs, dt, m)
     return cov[..., 0, :, :] if np.ndim(horizons) == 0 else cov
 
 
@@ -301,10 +403,23 @@ def evaluate_model(
 
 #: Parameters the fit searches (``log`` of gains, exponents as they are) and their order.
 FIT_PARAMETERS = (
-    "floor", "noise_gain", "noise_power", "speed_gain", "speed_time_power", "cross_ratio",
-    "growth", "growth_power", "accel_gain", "accel_power",
+    "floor", "speed_gain", "speed_time_power", "growth", "growth_power", "prior_strength",
+    "scale",
 )  # fmt: skip
-_LOG_PARAMETERS = {"floor", "noise_gain", "speed_gain", "cross_ratio", "growth", "accel_gain"}
+_LOG_PARAMETERS = {
+    "floor", "noise_gain", "speed_gain", "cross_ratio", "growth", "accel_gain",
+    "prior_strength", "scale",
+}  # fmt: skip
+
+#: Where ``probavoid fit`` starts (so that it reproduces the defaults exactly): the few
+#: global terms of ``Σ_0`` (floor, isotropic speed and growth terms; the ``S_acc`` and
+#: acceleration terms off, their information enters through the per-track scale) and the
+#: one-step adaptation.
+FIT_START = CalibratedModel(
+    floor=0.02, noise_gain=0.0, speed_gain=0.2, speed_time_power=3.0, cross_ratio=1.0,
+    growth=0.1, growth_power=1.0, accel_gain=0.0, residual_horizons=1, prior_strength=4.0,
+    scale=1.0,
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -407,11 +522,12 @@ def fit_calibration(
     ``0.1`` (smooth first, then close to the true indicator).
     """
     unknown = sorted(set(parameters) - {f.name for f in dataclasses.fields(CalibratedModel)})
-    if unknown or "obs_window" in parameters:
-        raise ValueError(f"parameters: cannot fit {unknown or ['obs_window']}")
+    fixed = sorted(set(parameters) & _INTEGER_FIELDS)
+    if unknown or fixed:
+        raise ValueError(f"parameters: cannot fit {unknown or fixed}")
     if not data:
         raise ValueError("data: give at least one recording to fit on")
-    base = start if start is not None else CalibratedModel()
+    base = start if start is not None else FIT_START
     nominal = nominal_coverage(k)
     hs = np.arange(1, pred_len + 1, dtype=np.float64)
     scenes = []
@@ -423,15 +539,15 @@ def fit_calibration(
             raise DataError(f"{rec.name}: no full window of {obs_len + pred_len} positions")
         obs, fut = windows[:, :obs_len], windows[:, obs_len:]
         pred = np.stack([predict_mean(obs, int(h)) for h in hs], axis=1)
-        feats = _features(obs, base.obs_window, rec.dt)
+        feats = _track_features(obs, base, rec.dt)
         scenes.append((feats, fut - pred, rec.dt, rec.name))
         names_of_files.append(str(rec.path) if rec.path is not None else rec.name)
 
     def objective(theta: FloatArray, temp: float) -> float:
         m = _decode(theta, parameters, base)
         total = 0.0
-        for (vel, s_acc, accel), err, dt, _ in scenes:
-            cov = _covariance_from_features(vel, s_acc, accel, hs, dt, m)
+        for feats, err, dt, _ in scenes:
+            cov = _adaptive_covariance(feats, hs, dt, m)
             m2, logdet = _mahalanobis_and_logdet(err, cov)
             z = np.clip((k * k - m2) / temp, -60.0, 60.0)
             soft = 1.0 / (1.0 + np.exp(-z))
@@ -452,9 +568,46 @@ def fit_calibration(
         evals += n
     fitted = _decode(theta, parameters, base)
     coverage: dict[str, dict[str, float]] = {}
-    for (vel, s_acc, accel), err, dt, name in scenes:
-        cov = _covariance_from_features(vel, s_acc, accel, hs, dt, fitted)
+    for feats, err, dt, name in scenes:
+        cov = _adaptive_covariance(feats, hs, dt, fitted)
         m2, _ = _mahalanobis_and_logdet(err, cov)
         inside = m2 <= k * k * (1.0 + 1e-12)
         coverage[name] = {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
     return FitResult(fitted, value, evals, coverage, names_of_files)
+
+
+@dataclass(frozen=True)
+class LosoResult:
+    """Leave-one-scene-out cross-validation: each scene scored by the model fitted on the
+    others — the honest estimate of the coverage on a scene the fit has not seen."""
+
+    #: held-out scene -> the :func:`evaluate_model` result of the model fitted without it
+    held_out: dict[str, dict[str, Any]]
+    #: held-out scene -> the parameters fitted on the other scenes
+    models: dict[str, CalibratedModel]
+
+
+def loso_calibration(
+    data: Sequence[Recording | str | os.PathLike[str]],
+    k: float = 2.0,
+    obs_len: int = 8,
+    pred_len: int = 12,
+    start: CalibratedModel | None = None,
+    parameters: Sequence[str] = FIT_PARAMETERS,
+    max_evals: int = 4000,
+) -> LosoResult:
+    """Fit on all scenes but one (:func:`fit_calibration`, same start and settings), score the
+    one left out with :func:`evaluate_model`; every scene in turn. Needs two scenes or more."""
+    recs = [_load(item) for item in data]
+    if len(recs) < 2:
+        raise ValueError("data: leave-one-scene-out needs at least two recordings")
+    held: dict[str, dict[str, Any]] = {}
+    models: dict[str, CalibratedModel] = {}
+    for i, rec in enumerate(recs):
+        others = recs[:i] + recs[i + 1 :]
+        fitted = fit_calibration(others, k=k, obs_len=obs_len, pred_len=pred_len, start=start,
+                                 parameters=parameters, max_evals=max_evals).model
+        held[rec.name] = evaluate_model(rec, "calibrated", k=k, calibration=fitted,
+                                        obs_len=obs_len, pred_len=pred_len)
+        models[rec.name] = fitted
+    return LosoResult(held, models)

@@ -332,12 +332,17 @@ def fit(
     ] = None,
     k: Annotated[float, typer.Option(help="Mahalanobis radius to calibrate.")] = 2.0,
     max_evals: Annotated[int, typer.Option(help="Objective evaluations per pass.")] = 4000,
+    loso: Annotated[
+        bool,
+        typer.Option("--loso", help="Also print the leave-one-scene-out coverage table."),
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Fit the calibrated region model (noise floor, growth over the horizon) on the
+    """Fit the calibrated region model (global terms, per-track adaptation) on the
     development scenes. The printed values are the defaults of
-    ``probavoid.calibration.CalibratedModel``; paste them there to change them."""
-    from probavoid.calibration import fit_calibration
+    ``probavoid.calibration.CalibratedModel``; paste them there to change them. With
+    ``--loso`` each scene is also scored by the model fitted on the others."""
+    from probavoid.calibration import fit_calibration, loso_calibration
     from probavoid.data.ethucy import default_data_files
 
     try:
@@ -347,9 +352,10 @@ def fit(
         if max_evals < 10:
             raise UsageError(f"--max-evals: must be >= 10, got {max_evals}")
         result = fit_calibration(files, k=k, max_evals=max_evals)
+        held = loso_calibration(files, k=k, max_evals=max_evals) if loso else None
     except ValueError as exc:
         _fail(str(exc))
-    obj = {
+    obj: dict[str, Any] = {
         "files": result.files,
         "model": result.model.to_dict(),
         "objective": result.objective,
@@ -357,6 +363,12 @@ def fit(
         "coverage": result.coverage,
         "nominal": 1.0 - math.exp(-(k**2) / 2.0),
     }
+    if held is not None:
+        obj["loso"] = {
+            name: {"coverage": r["coverage"], "nll": r["nll"], "windows": r["windows"],
+                   "model": held.models[name].to_dict()}
+            for name, r in held.held_out.items()
+        }
     if as_json:
         _print_json(obj)
         return
@@ -373,6 +385,17 @@ def fit(
     for name, cov in result.coverage.items():
         cov_table.add_row(name, *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")))
     out.print(cov_table)
+    if held is not None:
+        loso_table = Table(title="Leave-one-scene-out: each scene, model fitted on the others")
+        loso_table.add_column("held-out scene")
+        for h in ("1", "4", "8", "12"):
+            loso_table.add_column(f"h={h}", justify="right")
+        loso_table.add_column("NLL", justify="right")
+        for name, r in held.held_out.items():
+            cov = r["coverage"]
+            loso_table.add_row(name, *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")),
+                               f"{r['nll']:.3f}")
+        out.print(loso_table)
 
 
 def _split_planners(text: str) -> list[str]:
