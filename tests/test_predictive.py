@@ -88,7 +88,7 @@ def test_step_is_finite_and_never_longer_than_v_dt(histories: list[np.ndarray]) 
 def test_every_ablation_switch_plans_finitely() -> None:
     hist = [np.array([[3.0, 1.0], [2.5, 0.8], [2.0, 0.6]])]
     for flag in ("inflate", "lookahead", "time_weight", "calibrated", "bounded", "escape",
-                 "speed_modulation", "safety", "reach_cap"):
+                 "speed_modulation", "safety", "reach_cap", "adaptive", "pass_behind"):
         nxt = planner(**{flag: False}).plan(np.zeros(2), np.array([5.0, 0.0]), hist)
         assert np.all(np.isfinite(nxt))
 
@@ -148,5 +148,7 @@ def test_bad_parameters_are_named() -> None:
         pa.make_planner("predictive", speeds="0,2")
     with pytest.raises(ValueError, match="headings"):
         pa.make_planner("predictive", headings=2)
-    with pytest.raises(ValueError, match="horizon_s"):
-        pa.make_planner("predictive", horizon_s=-1)
+    with pytest.raises(ValueError, match="horizon_m"):
+        pa.make_planner("predictive", horizon_m=-1)
+    with pytest.raises(ValueError, match="drift_window"):
+        pa.make_planner("predictive", drift_window=1)

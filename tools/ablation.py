@@ -31,6 +31,8 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("- speed modulation (always v dt)", {"speed_modulation": False}),
     ("- safety check (first step)", {"safety": False}),
     ("- reach cap", {"reach_cap": False}),
+    ("- adaptive drift model (always eq 1)", {"adaptive": False}),
+    ("- passing behind (no forward capsule)", {"pass_behind": False}),
 ]
 
 

@@ -218,23 +218,26 @@ class PredictivePlanner(Planner):
     """
 
     parameters: ClassVar[tuple[str, ...]] = (
-        "horizon_s", "k", "k_safe", "margin", "influence", "tau", "gain", "smooth",
-        "headings", "speeds", "substeps", "detect_s", "escape_s", "escape_deg", "stuck_s",
-        "progress_m", "oscillation_ratio", "velocity_window", "unknown_speed", "reach_cap",
-        "reach_margin", "min_speed", "model", "window", "inflate", "lookahead",
-        "time_weight", "calibrated", "bounded", "escape", "speed_modulation", "safety",
+        "horizon_m", "k", "safe_margin", "margin", "influence", "tau_m", "gain", "smooth",
+        "idle", "headings", "speeds", "substeps", "detect_s", "escape_s", "escape_deg",
+        "stuck_s", "progress_m", "oscillation_ratio", "velocity_window", "drift_window",
+        "drift_ratio", "ahead_m", "hold_m", "max_samples", "reach_floor", "unknown_speed",
+        "reach_cap", "reach_margin", "min_speed", "model",
+        "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
+        "escape", "speed_modulation", "safety", "pass_behind",
     )  # fmt: skip
 
     def __init__(
         self,
-        horizon_s: float = 3.0,
+        horizon_m: float = 3.0,
         k: float = 1.5,
-        k_safe: float = 2.0,
+        safe_margin: float = 0.05,
         margin: float = 0.05,
         influence: float = 0.5,
-        tau: float = 1.5,
+        tau_m: float = 1.5,
         gain: float = 3.0,
         smooth: float = 0.1,
+        idle: float = 0.2,
         headings: int = 24,
         speeds: tuple[float, ...] | list[float] | str = (1.0, 0.66, 0.33),
         substeps: int = 4,
@@ -245,6 +248,12 @@ class PredictivePlanner(Planner):
         progress_m: float = 0.1,
         oscillation_ratio: float = 0.25,
         velocity_window: int = 1,
+        drift_window: int = 8,
+        drift_ratio: float = 1.0,
+        ahead_m: float = 1.0,
+        hold_m: float = 1.0,
+        max_samples: int = 8,
+        reach_floor: float = 0.5,
         unknown_speed: float = 1.5,
         reach_cap: bool = True,
         reach_margin: float = 0.2,
@@ -255,20 +264,23 @@ class PredictivePlanner(Planner):
         lookahead: bool = True,
         time_weight: bool = True,
         calibrated: bool = True,
+        adaptive: bool = True,
         bounded: bool = True,
         escape: bool = True,
         speed_modulation: bool = True,
         safety: bool = True,
+        pass_behind: bool = True,
     ) -> None:
         super().__init__()
-        self.horizon_s = positive(horizon_s, "horizon_s")
+        self.horizon_m = positive(horizon_m, "horizon_m")
         self.k = positive(k, "k")
-        self.k_safe = positive(k_safe, "k_safe", allow_zero=True)
+        self.safe_margin = positive(safe_margin, "safe_margin", allow_zero=True)
         self.margin = positive(margin, "margin", allow_zero=True)
         self.influence = positive(influence, "influence")
-        self.tau = positive(tau, "tau")
+        self.tau_m = positive(tau_m, "tau_m")
         self.gain = positive(gain, "gain", allow_zero=True)
         self.smooth = positive(smooth, "smooth", allow_zero=True)
+        self.idle = positive(idle, "idle", allow_zero=True)
         if int(headings) != headings or headings < 4:
             raise ValueError(f"headings: must be an integer >= 4, got {headings!r}")
         self.headings = int(headings)
@@ -287,6 +299,16 @@ class PredictivePlanner(Planner):
                 f"velocity_window: must be a positive integer, got {velocity_window!r}"
             )
         self.velocity_window = int(velocity_window)
+        if int(drift_window) != drift_window or drift_window < 2:
+            raise ValueError(f"drift_window: must be an integer >= 2, got {drift_window!r}")
+        self.drift_window = int(drift_window)
+        self.drift_ratio = positive(drift_ratio, "drift_ratio", allow_zero=True)
+        self.ahead_m = positive(ahead_m, "ahead_m", allow_zero=True)
+        self.hold_m = positive(hold_m, "hold_m")
+        if int(max_samples) != max_samples or max_samples < 2:
+            raise ValueError(f"max_samples: must be an integer >= 2, got {max_samples!r}")
+        self.max_samples = int(max_samples)
+        self.reach_floor = positive(reach_floor, "reach_floor", allow_zero=True)
         self.unknown_speed = positive(unknown_speed, "unknown_speed", allow_zero=True)
         self.reach_cap = bool(reach_cap)
         self.reach_margin = positive(reach_margin, "reach_margin", allow_zero=True)
@@ -299,10 +321,12 @@ class PredictivePlanner(Planner):
         self.lookahead = bool(lookahead)
         self.time_weight = bool(time_weight)
         self.calibrated = bool(calibrated)
+        self.adaptive = bool(adaptive)
         self.bounded = bool(bounded)
         self.escape = bool(escape)
         self.speed_modulation = bool(speed_modulation)
         self.safety = bool(safety)
+        self.pass_behind = bool(pass_behind)
         self._clear_memory()
 
     # --- episode memory ------------------------------------------------------------------
@@ -334,19 +358,31 @@ class PredictivePlanner(Planner):
         """``H``: look-ahead steps at interval ``dt`` (1 without look-ahead)."""
         if not self.lookahead:
             return 1
-        return max(1, math.ceil(self.horizon_s / dt - 1e-9))
+        return max(1, math.ceil(self.horizon_m / (self.info.speed * dt) - 1e-9))
+
+    def horizon_samples(self, steps: int) -> FloatArray:
+        """The horizons ``1..steps`` the look-ahead evaluates: all of them, or
+        ``max_samples`` of them spaced geometrically (dense near, sparse far)."""
+        if steps <= self.max_samples:
+            return np.arange(1, steps + 1, dtype=np.float64)
+        hs = np.unique(np.round(np.geomspace(1.0, steps, self.max_samples)))
+        return np.asarray(hs, dtype=np.float64)
 
     def obstacle_regions(
-        self, histories: list[FloatArray], steps: int, dt: float
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Current positions ``(N, 2)``, per-step velocities ``(N, 2)`` (eq 1) and region
-        covariances ``(N, steps, 2, 2)`` for horizons ``1..steps``."""
+        self, histories: list[FloatArray], horizons: ArrayLike, dt: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Current positions ``(N, 2)``, predicted per-step velocities ``(N, 2)``, region
+        covariances ``(N, H, 2, 2)`` at the ``horizons (H,)`` (steps), the fastest observed
+        step ``(N,)`` (metres, with ``reach_margin``) and the one-step reach disc of the
+        safety check: its offset from the position ``(N, 2)`` and radius ``(N,)``."""
         n = len(histories)
         pos = np.empty((n, 2))
         vel = np.empty((n, 2))
-        cov = np.empty((n, steps, 2, 2))
-        hs = np.arange(1, steps + 1)
+        hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
+        cov = np.empty((n, hs.size, 2, 2))
         top = np.empty(n)
+        disc_c = np.zeros((n, 2))
+        disc_r = np.empty(n)
         for idx, stacked in group_histories(histories):
             pos[idx] = stacked[:, -1]
             recent = stacked[:, -(self.velocity_window + 1) :]
@@ -358,17 +394,67 @@ class PredictivePlanner(Planner):
                 _, c = movement_statistics(stacked, self.window)
                 cov[idx] = hs[None, :, None, None] * c[:, None]
             if stacked.shape[1] >= 2:
-                top[idx] = np.hypot(*np.diff(stacked, axis=1).T).max(axis=0)
+                moves = np.diff(stacked, axis=1)
+                top[idx] = np.hypot(*moves.T).max(axis=0)
+                disc_r[idx] = top[idx]
+                if moves.shape[1] >= 3:
+                    # Where the next move can take it: around the mean of its recent
+                    # moves, as far as the farthest of them strayed from that mean.
+                    recent_m = moves[:, -self.drift_window :]
+                    mean_m = recent_m.mean(axis=1)
+                    dev = np.hypot(*(recent_m - mean_m[:, None]).T).max(axis=0)
+                    disc_c[idx] = mean_m
+                    disc_r[idx] = np.maximum(dev, self.reach_floor * top[idx])
+                if self.adaptive and stacked.shape[1] >= 4:
+                    self._drift_model(idx, stacked, hs, vel, cov)
             else:
                 # Seen once: its velocity is unknown, it may walk off in any direction.
                 spread = self.unknown_speed * hs * dt / self.k
                 cov[idx] = cov[idx] + (spread**2)[None, :, None, None] * np.eye(2)
-                top[idx] = self.unknown_speed * dt
+                top[idx] = self.unknown_speed * dt / (1.0 + self.reach_margin)
+                disc_r[idx] = top[idx]
+        top = np.maximum(top, self.min_speed * dt) * (1.0 + self.reach_margin)
+        disc_r = disc_r * (1.0 + self.reach_margin)
         if self.reach_cap:
             # No obstacle gets farther in h steps than h times its fastest observed step.
-            top = np.maximum(top, self.min_speed * dt) * (1.0 + self.reach_margin)
             cov = cap_covariance(cov, hs[None, :] * top[:, None] / self.k)
-        return pos, vel, cov
+        return pos, vel, cov, top, disc_c, disc_r
+
+    def _drift_model(
+        self,
+        idx: NDArray[np.intp],
+        stacked: FloatArray,
+        hs: FloatArray,
+        vel: FloatArray,
+        cov: FloatArray,
+    ) -> None:
+        """Where the obstacle's moves look independent (an erratic walker), predict with
+        their mean and scatter — a random walk with drift — instead of eq (1).
+
+        Back-test on the observed moves ``M_k``: eq (1) predicted ``M_k`` by ``M_{k-1}``,
+        the drift model by the mean of the moves before it. The obstacles whose drift
+        prediction was better (squared error under ``drift_ratio`` times eq (1)'s) are
+        predicted at ``r + h mean(M)`` with covariance ``(h + h^2 / K) C``: ``C`` the
+        population covariance of the last ``K`` moves (eq 7-14), ``h C`` the walk,
+        ``h^2 C / K`` the uncertainty of the mean. Smooth walkers (pedestrians) keep eq (1)
+        and the calibrated region."""
+        moves = np.diff(stacked[:, -(self.drift_window + 1) :], axis=1)  # (n, K, 2)
+        k_moves = moves.shape[1]
+        err_eq1 = np.square(moves[:, 1:] - moves[:, :-1]).sum(-1).mean(-1)
+        csum = np.cumsum(moves, axis=1)[:, :-1]
+        prev_mean = csum / np.arange(1, k_moves)[None, :, None]
+        err_drift = np.square(moves[:, 1:] - prev_mean).sum(-1).mean(-1)
+        use = err_drift < self.drift_ratio * err_eq1
+        if not np.any(use):
+            return
+        sel = idx[use]
+        m = moves[use]
+        mean = m.mean(axis=1)
+        dev = m - mean[:, None]
+        c = np.einsum("nki,nkj->nij", dev, dev) / k_moves
+        grow = hs + hs * hs / k_moves
+        vel[sel] = mean
+        cov[sel] = grow[None, :, None, None] * c[:, None] + _EPS_COV * np.eye(2)
 
     # --- one step ------------------------------------------------------------------------
 
@@ -399,7 +485,7 @@ class PredictivePlanner(Planner):
         rep = np.zeros(cand.shape[0])
         viol = np.zeros(cand.shape[0])
         if histories:
-            rep, viol = self._repulsion(x, cand, histories, dt)
+            rep, viol = self._repulsion(x, goal, cand, histories, dt)
         if self._choose_side_now:
             self._escape_side = self._freer_side(x, goal, cand, rep)
             self._choose_side_now = False
@@ -408,10 +494,6 @@ class PredictivePlanner(Planner):
             cost = cost + self.smooth * np.hypot(*(cand - self._prev_step).T) / max(reach, 1e-12)
         if self.safety:
             cost = cost + np.where(viol > 0, _VIOLATION * (1.0 + viol), 0.0)
-        if self.status == "stuck":
-            # Given up: hold position unless holding is unsafe.
-            still = np.all(cand == 0.0, axis=-1)
-            cost = cost + np.where(still, -_VIOLATION / 2, 0.0)
         best = int(np.argmin(cost))
         step = cand[best]
         self._prev_step = step.copy()
@@ -426,61 +508,100 @@ class PredictivePlanner(Planner):
     def _attraction(
         self, x: FloatArray, goal: FloatArray, cand: FloatArray, reach: float, dt: float
     ) -> FloatArray:
-        """Distance of each candidate step from the preferred one, in ``[0, 2]`` (units of
-        ``v dt``): full speed at the goal (onto it within reach), or ``escape_deg`` to the
-        escape side while escaping. Eq (15)'s attraction expressed on the step: it prefers
-        slowing down on the way to the goal over a detour, which keeps the path short."""
+        """``1 -`` the progress of each candidate step towards the goal (or, while escaping,
+        along the direction ``escape_deg`` to the escape side), in units of ``v dt``, plus
+        ``idle`` times the speed not used: a full step at the goal costs 0, standing
+        still ``1 + idle``, a sidestep about 1, so the robot detours rather than waits
+        unless waiting is much safer."""
         to_goal = goal - x
         d0 = float(np.hypot(*to_goal))
+        norms = np.hypot(*cand.T)
+        idle = self.idle * (1.0 - np.minimum(norms / reach, 1.0))
         if d0 == 0:
-            preferred = np.zeros(2)
-        elif d0 <= reach:
-            preferred = to_goal
-        else:
+            return np.asarray(norms / reach, dtype=np.float64)
+        if self.status != "ok" and self._t < self._escape_until and d0 > reach:
             u = to_goal / d0
-            if self.status == "escaping":
-                rad = math.radians(self.escape_deg)
-                c, s = math.cos(rad), math.sin(rad)
-                side = self._escape_side
-                u = np.array([c * u[0] - side * s * u[1], side * s * u[0] + c * u[1]])
-            preferred = reach * u
-        return np.asarray(np.hypot(*(cand - preferred).T) / reach, dtype=np.float64)
+            rad = math.radians(self.escape_deg)
+            c, s = math.cos(rad), math.sin(rad)
+            side = self._escape_side
+            u = np.array([c * u[0] - side * s * u[1], side * s * u[0] + c * u[1]])
+            progress = (cand @ u) / reach
+        else:
+            progress = (d0 - np.hypot(*(x + cand - goal).T)) / reach
+        return np.asarray(1.0 - progress + idle, dtype=np.float64)
+
+    def hold_steps(self, dt: float, steps: int) -> int:
+        """Steps of the rollout that keep the candidate velocity (at most ``H``)."""
+        return min(steps, max(1, math.ceil(self.hold_m / (self.info.speed * dt) - 1e-9)))
+
+    def rollout(
+        self, x: FloatArray, goal: FloatArray, cand: FloatArray, horizons: ArrayLike, dt: float
+    ) -> FloatArray:
+        """The robot's positions ``(C, H, 2)`` at the ``horizons (H,)`` (steps) for each
+        candidate: ``x + h delta`` for the first ``hold_steps``, then straight at the goal
+        at full speed (stopping on it)."""
+        hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
+        hold = self.hold_steps(dt, int(hs[-1]))
+        first = x[None, None, :] + np.minimum(hs, hold)[None, :, None] * cand[:, None, :]
+        if hold >= hs[-1]:
+            return np.asarray(first, dtype=np.float64)
+        x1 = x[None, :] + hold * cand  # (C, 2)
+        to_goal = goal[None, :] - x1
+        dist = np.hypot(*to_goal.T)
+        unit = to_goal / np.where(dist > 0, dist, 1.0)[:, None]
+        reach = self.info.speed * dt
+        travel = np.minimum(np.maximum(hs - hold, 0.0)[None, :] * reach, dist[:, None])
+        return np.asarray(first + travel[..., None] * unit[:, None, :], dtype=np.float64)
 
     def _repulsion(
-        self, x: FloatArray, cand: FloatArray, histories: list[FloatArray], dt: float
+        self,
+        x: FloatArray,
+        goal: FloatArray,
+        cand: FloatArray,
+        histories: list[FloatArray],
+        dt: float,
     ) -> tuple[FloatArray, FloatArray]:
         """Summed bounded repulsion ``(C,)`` and first-step safety violation ``(C,)``."""
         info = self.info
-        steps = self.horizon_steps(dt)
-        pos, vel, cov = self.obstacle_regions(histories, steps, dt)
-        radius = (info.robot_radius + info.obstacle_radius if self.inflate else 0.0) + self.margin
-        hs = np.arange(1, steps + 1, dtype=np.float64)
-        # Look-ahead: robot at x + h delta, obstacle region centred on p + h v.
+        hs = self.horizon_samples(self.horizon_steps(dt))
+        pos, vel, cov, _, disc_c, disc_r = self.obstacle_regions(histories, hs, dt)
+        r_sum = info.robot_radius + info.obstacle_radius if self.inflate else 0.0
+        radius = r_sum + self.margin
+        # Look-ahead: the robot's rollout (the candidate velocity for hold steps, then
+        # straight to the goal), obstacle region centred on p + h v.
         q_inv = _inverse_2x2(inflated_shape(cov, self.k, radius))  # (N, H, 2, 2)
-        rel = (
-            x[None, None, None, :]
-            + hs[None, None, :, None] * cand[:, None, None, :]
-            - (pos[None, :, None, :] + hs[None, None, :, None] * vel[None, :, None, :])
-        )  # (C, N, H, 2)
+        rel0 = x[None, :] - pos  # (N, 2)
+        path = self.rollout(x, goal, cand, hs, dt)  # (C, H, 2)
+        centre = pos[:, None, :] + hs[None, :, None] * vel[:, None, :]  # (N, H, 2)
+        rel = path[:, None, :, :] - centre[None]  # (C, N, H, 2)
+        if self.pass_behind and self.ahead_m > 0:
+            # The region at h is stretched forward along the predicted motion into a
+            # capsule: where the obstacle will be while the robot drives ahead_m metres.
+            # Crossing its path ahead of it costs more than crossing where it has been.
+            span = self.ahead_m / (info.speed * dt)
+            v2 = np.square(vel).sum(-1)  # (N,)
+            s_along = np.clip(
+                np.einsum("cnhi,ni->cnh", rel, vel) / np.where(v2 > 0, v2, 1.0)[None, :, None],
+                0.0, span,
+            )
+            rel = rel - s_along[..., None] * vel[None, :, None, :]
         clear, _ = radial_clearance(rel, q_inv[None])
         phi = bounded_repulsion(clear, self.influence, radius, self.bounded)
         if self.time_weight:
-            w = np.exp(-(hs - 1.0) * dt / self.tau)
+            w = np.exp(-(hs - 1.0) * info.speed * dt / self.tau_m)
             phi = phi * w
         rep = phi.max(axis=-1).sum(axis=-1)  # (C,)
-        # Safety: the first step, sub-sampled; the region grows from the observed position.
-        ts = np.arange(1, self.substeps + 1, dtype=np.float64) / self.substeps
-        cov1 = cov[:, 0]  # (N, 2, 2)
-        shape_t = inflated_shape(
-            ts[None, :, None, None] ** 2 * cov1[:, None], self.k_safe, radius
-        )  # (N, S, 2, 2)
-        rel1 = (
-            x[None, None, None, :]
-            + ts[None, None, :, None] * cand[:, None, None, :]
-            - (pos[None, :, None, :] + ts[None, None, :, None] * vel[None, :, None, :])
-        )  # (C, N, S, 2)
-        _, m = radial_clearance(rel1, _inverse_2x2(shape_t)[None])
-        viol = np.clip(1.0 - m, 0.0, 1.0).max(axis=-1).sum(axis=-1)  # (C,)
+        # Safety, worst case over the first step: the obstacle may end anywhere in its
+        # reach disc (centre p + c, radius r); the robot's swept distance must keep both
+        # radii plus safe_margin: min_t |rel0 + t (delta - c)| - t r >= R, sampled.
+        ts = np.arange(0, self.substeps + 1, dtype=np.float64) / self.substeps
+        sweep = rel0[None, :, None, :] + ts[None, None, :, None] * (
+            cand[:, None, None, :] - disc_c[None, :, None, :]
+        )
+        gap = np.hypot(sweep[..., 0], sweep[..., 1]) - ts[None, None, :] * disc_r[None, :, None]
+        need = r_sum + self.safe_margin
+        worst = gap.min(axis=-1)  # (C, N)
+        viol = np.clip((need - worst) / max(need, 1e-9), 0.0, None).sum(axis=-1)
         return rep, viol
 
     # --- local minima --------------------------------------------------------------------
@@ -495,16 +616,17 @@ class PredictivePlanner(Planner):
                 self.status = "ok"
                 self.escapes = 0
             return
-        if not self.escape or self.status == "stuck":
+        if not self.escape:
             return
         idle = now - self._best_t
-        if idle >= self.stuck_s:
-            self.status = "stuck"
-            return
-        if self.status == "escaping" and now < self._escape_until:
+        if self.status != "ok" and now < self._escape_until:
+            if idle >= self.stuck_s:
+                self.status = "stuck"
             return
         if idle >= self.detect_s or self._oscillating(now):
-            self.status = "escaping"
+            # Still without progress after stuck_s: report it, and keep escaping (to
+            # the other side each time) — the control loop decides when to give up.
+            self.status = "stuck" if idle >= self.stuck_s else "escaping"
             self.escapes += 1
             self._escape_until = now + self.escape_s
             self._choose_side_now = True
