@@ -59,6 +59,41 @@ def predict_section() -> str:
             "(`make results`).\n\n" + "\n".join(rows))
 
 
+def calibration_section() -> str:
+    import json
+
+    from probavoid.data.ethucy import default_data_files
+
+    hs = ("1", "4", "8", "12")
+    head = ["| scene | " + " | ".join(f"h={h}" for h in hs) + " | NLL [nats] |",
+            "| --- |" + " ---: |" * (len(hs) + 1)]
+
+    def row(name: str, res: dict) -> str:
+        return (f"| {name} | " + " | ".join(f"{res['coverage'][h]:.3f}" for h in hs)
+                + f" | {res['nll']:.3f} |")
+
+    rows = list(head)
+    nominal = 0.0
+    for path in default_data_files():
+        res = json.loads(
+            subprocess.run([*CLI, "predict", "--data", str(path), "--model", "calibrated",
+                            "--json"], check=True, capture_output=True, text=True).stdout
+        )
+        nominal = res["nominal"]
+        rows.append(row(path.stem, res))
+    fit = json.loads(
+        subprocess.run([*CLI, "fit", "--loso", "--json"], check=True, capture_output=True,
+                       text=True).stdout
+    )
+    loso = list(head) + [row(name, res) for name, res in fit["loso"].items()]
+    return (f"Coverage of the calibrated k = 2 region (nominal {nominal:.3f}, target ±0.030). "
+            "In-sample — `probavoid predict --model calibrated --data FILE --json` with the "
+            "fitted defaults (`make results`):\n\n" + "\n".join(rows)
+            + "\n\nLeave-one-scene-out — `probavoid fit --loso --json`: each scene scored by "
+            "the model fitted on the other two, the estimate for a scene the fit has not "
+            "seen:\n\n" + "\n".join(loso))
+
+
 CROWDNAV_REFERENCE = [
     # CrowdNav paper (Chen et al., ICRA 2019), invisible robot, 5 humans, 500 test episodes.
     ("ORCA (CrowdNav, published)", 0.43, 0.57, 10.86),
@@ -162,6 +197,7 @@ def main() -> None:
                                                                args.crowd_episodes))
     text = replace_block(text, "paper-results", paper_section(args.out.resolve()))
     text = replace_block(text, "predict-results", predict_section())
+    text = replace_block(text, "calibration-results", calibration_section())
     README.write_text(text)
     print("README.md updated")
 
