@@ -9,33 +9,41 @@ The field
 ---------
 Each step the planner scores a fan of candidate steps ``delta_c`` (``headings`` directions
 × the speed fractions ``speeds``, plus standing still and, within reach, the goal itself)
-and takes the one of least potential::
+and takes the one of least cost::
 
-    J(c) = U_att(c) + gain * sum_i U_i(c) + smooth * |delta_c - delta_prev| / (v dt)
-           + VIOLATION * [step c enters an obstacle's safety region]
+    J(c) = 1 - progress(c) + idle * (1 - |delta_c| / (v dt)) + gain * sum_i U_i(c)
+           + smooth * |delta_c - delta_prev| / (v dt) + VIOLATION * [unsafe first step]
 
-- ``U_att``: eq (15)'s attraction on the step: ``|delta_c - delta_pref| / (v dt)`` in
-  ``[0, 2]``, ``delta_pref`` a full step at the goal (the goal itself within reach).
-- ``U_i``: the repulsion of obstacle ``i``. Its region at horizon ``h = 1..H``
-  (``H = ceil(horizon_s / dt)``) is the calibrated k-sigma ellipse of
-  :mod:`probavoid.calibration` centred on eq (1)'s ``r_i + h (r_i - r_{i-1})``, *inflated by
-  both radii* (and ``margin``): the outer ellipse of the Minkowski sum of the ellipse and the
-  disc of radius ``R = r_robot + r_obstacle + margin``. The robot is assumed to keep the
-  candidate velocity (a velocity-obstacle look-ahead), so at horizon ``h`` it is at
-  ``x + h delta_c`` with clearance ``d_ih`` (metres, radial, negative inside) to that
-  inflated region. ``U_i = max_h w_h phi(d_ih)``: the most urgent conflict with that
-  obstacle, weighted by how soon, ``w_h = exp(-(h - 1) dt / tau)``.
+- progress: the decrease of the distance to the goal over the step, in units of
+  ``v dt`` (while escaping: the advance along the escape direction). A sidestep costs
+  about as much as standing still, so the robot detours rather than waits; ``idle``
+  makes standing still the last resort.
+- ``U_i``: the repulsion of obstacle ``i`` along the candidate's *rollout*: the robot
+  keeps ``delta_c`` for ``hold_m`` metres of travel, then drives straight at the goal at
+  full speed, over a horizon of ``horizon_m`` metres of its own travel (``H`` steps,
+  evaluated at ``max_samples`` horizons at most, spaced geometrically). At horizon ``h``
+  the obstacle's region is the k-sigma ellipse of its prediction, *inflated by both
+  radii* (and ``margin``) — the outer ellipse of the Minkowski sum with the disc of
+  radius ``R = r_robot + r_obstacle + margin`` — and stretched forward into a capsule
+  along the predicted motion (``ahead_m``; crossing where the obstacle has been is
+  cheaper than crossing where it is going: the robot passes behind).
+  ``U_i = max_h w_h phi(d_ih)``, ``d_ih`` the radial clearance, ``w_h =
+  exp(-(h - 1) v dt / tau_m)``.
+- prediction: eq (1)'s ``r_i + h (r_i - r_{i-1})`` with the calibrated covariance of
+  :mod:`probavoid.calibration`; where an obstacle's moves look independent — the mean of
+  its past moves predicted its next move better than eq (1) did — a random walk with
+  drift instead (``adaptive``, :meth:`PredictivePlanner._drift_model`). Capped by the
+  reach: no obstacle gets farther in ``h`` steps than ``h`` times its fastest observed
+  step.
 - ``phi`` is *bounded*: ``(1 - d / influence)^2`` for ``0 <= d < influence``, ``0`` beyond,
   and ``1 + min(-d, R) / R <= 2`` inside, so no input gives NaN or an infinite force, and a
   sum over many obstacles is a sum of numbers in ``[0, 2]``: it grows with the crowd but
-  never cancels (force vectors of eq 19 can cancel to ``|F| = 0`` — the field "collapses").
-  Scoring the candidate steps instead of following the gradient is what keeps the field
-  usable there.
-- the safety check: over the first step (sub-sampled at ``substeps`` instants, so a crossing
-  between samples is not missed) the candidate must stay outside every obstacle's region at
-  ``k_safe`` sigma, inflated by ``R``; if no candidate can, the least-violating one is taken.
-- speed modulation: candidates shorter than ``v dt`` (down to standing still) let the robot
-  slow down or wait for a crossing obstacle to pass, which is what keeps the path short.
+  never cancels (force vectors of eq 19 can cancel to ``|F| = 0``).
+- the safety check, worst case over the first step: the obstacle may end anywhere in its
+  reach disc (around the mean of its recent moves, as far as the farthest of them strayed,
+  at least ``reach_floor`` × its fastest step, all × ``1 + reach_margin``); along the step
+  (``substeps`` samples) the robot must keep both radii plus ``safe_margin`` from it. If no
+  candidate can, the least-violating one is taken.
 
 Local minima and oscillation
 ----------------------------
@@ -46,11 +54,12 @@ its net displacement is below ``oscillation_ratio`` of the path it drove), the p
 goal direction — the side whose direction is freer (lower repulsion), deterministically —
 the way out of a symmetric head-on encounter or a goal beside an obstacle. Without progress
 for ``stuck_s`` seconds despite that, the planner declares itself ``stuck``
-(:attr:`PredictivePlanner.status`): it stops moving towards the goal and only steps away from
-danger (a control loop should re-plan; the simulator ends such an episode as ``stuck``).
+(:attr:`PredictivePlanner.status`) and keeps escaping, to the other side each time (a
+control loop decides when to give up; the simulator ends such an episode as ``stuck``).
 
 Every ingredient can be switched off for the ablation (``inflate``, ``lookahead``,
-``time_weight``, ``calibrated``, ``bounded``, ``escape``, ``speed_modulation``, ``safety``).
+``time_weight``, ``calibrated``, ``adaptive``, ``bounded``, ``escape``,
+``speed_modulation``, ``safety``, ``reach_cap``, ``pass_behind``).
 
 Shapes: everything is vectorised over candidates ``C``, obstacles ``N`` and horizons ``H``
 (batch dimensions first), so a batch engine can reuse :func:`inflated_shape`,
@@ -197,12 +206,17 @@ class PredictivePlanner(Planner):
     Parameters (units: metres, seconds; the robot's speed, ``dt`` and both radii come
     from the episode, :class:`EpisodeInfo`):
 
-    horizon_s : look-ahead, seconds (``H = ceil(horizon_s / dt)`` steps, at least 1).
+    horizon_m : look-ahead, metres of the robot's travel (``H = ceil(horizon_m / (v dt))``
+        steps, at least 1); ``hold_m``: the part of it that keeps the candidate step;
+        ``max_samples``: horizons evaluated at most; ``ahead_m``: the forward capsule.
     k : Mahalanobis radius of the look-ahead regions (2: 86.5 % when calibrated).
-    k_safe : Mahalanobis radius of the first-step safety regions.
+    safe_margin : clearance kept beyond both radii in the worst-case first-step check.
+    reach_floor, reach_margin : the reach disc of the safety check (module docstring).
+    idle : extra cost of speed not used (standing still costs ``1 + idle``).
+    drift_window, drift_ratio : the adaptive drift model (:meth:`_drift_model`).
     margin : extra clearance added to both radii, metres.
     influence : clearance beyond which an obstacle does not repel, metres.
-    tau : time constant of the "how soon" weight, seconds.
+    tau_m : length scale of the "how soon" weight, metres of the robot's travel.
     gain : weight of the repulsion against the attraction (progress in ``[-1, 1]``).
     smooth : weight of a change of step (damps zig-zag).
     headings : number of candidate directions (evenly spaced, the goal direction first).
