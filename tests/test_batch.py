@@ -196,3 +196,17 @@ def test_wrong_batch_arguments_name_themselves():
         simulate_batch(sc, "paper", [1], chunk=0)
     with pytest.raises(ValueError, match="tracks"):
         simulate_batch(sc, "paper", [1, 2], tracks=[paper_tracks("linear", 1)])
+
+
+def test_the_compiled_engine_on_two_threads_gives_the_same_episodes():
+    pytest.importorskip("numba")
+    sc = crossing_scenario(8)
+    with kernel.use_backend("numba"):
+        one = simulate_batch(sc, "paper", range(64))
+        kernel.set_threads(2)
+        try:
+            two = simulate_batch(sc, "paper", range(64))
+        finally:
+            kernel.set_threads(None)
+    for a, b in zip(one, two, strict=True):
+        _assert_same(a, b)

@@ -18,11 +18,25 @@ is skipped before the ellipse solve; its repulsion is exactly zero either way.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+from numba.core.cpu import CPUTargetOptions
 
 from probavoid.region import _NEWTON_MAX_ITER, MINOR_AXIS_RATIO, POINT_AXIS
+
+#: The kernels allocate nothing and keep no array: without numba's reference counting
+#: (``_nrt=False``) an episode step of the fused loop costs ~25 ns instead of ~200 ns of
+#: atomic increments on the arrays handed to the inlined helpers.
+_NO_NRT = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _kernel(**options: Any) -> Callable[[F], F]:
+    """``numba.njit`` with the kernels' options: cached, no reference counting."""
+    return cast(Callable[[F], F], njit(cache=True, **_NO_NRT, **options))  # type: ignore[call-overload]
 
 # Planner modes and the layout of the parameter vector (probavoid.kernel.FieldKernel).
 STRAIGHT, APF, PAPER = 0, 1, 2
@@ -35,7 +49,7 @@ _SKIP_ABS = 1e-12
 OK, BAD_X, BAD_GOAL, BAD_HISTORY = 0, 1, 2, 3
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _unit(vx: float, vy: float) -> tuple[float, float, float]:
     """field._unit: scaled by the larger component, then hypot."""
     m = max(abs(vx), abs(vy))
@@ -47,7 +61,7 @@ def _unit(vx: float, vy: float) -> tuple[float, float, float]:
     return sx / safe, sy / safe, m * ns
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _sign(v: float) -> float:
     if v > 0:
         return 1.0
@@ -56,7 +70,7 @@ def _sign(v: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@_kernel()
 def principal(a: float, b: float, d: float) -> tuple[float, float, float, float]:
     """region.principal_axes: (lam1, lam2, major_x, major_y)."""
     half_tr = 0.5 * (a + d)
@@ -74,11 +88,11 @@ def principal(a: float, b: float, d: float) -> tuple[float, float, float, float]
     else:
         vx, vy = q, 1.0 - p
     sign = -1.0 if vx < 0 else 1.0
-    norm = math.hypot(vx, vy)
+    norm = math.sqrt(vx * vx + vy * vy)
     return lam1, lam2, sign * vx / norm, sign * vy / norm
 
 
-@njit(cache=True)
+@_kernel()
 def nearest(
     xx: float, xy: float, mux: float, muy: float, a: float, b: float, d: float, k: float
 ) -> tuple[float, float]:
@@ -107,10 +121,12 @@ def nearest(
         aa = r0 * z0
         s = max(max(r0 * (z0 - 1.0), z1 - 1.0), 0.0)
         for _ in range(_NEWTON_MAX_ITER):
-            q0 = aa / (s + r0)
-            q1 = z1 / (s + 1.0)
+            inv0 = 1.0 / (s + r0)
+            inv1 = 1.0 / (s + 1.0)
+            q0 = aa * inv0
+            q1 = z1 * inv1
             G = q0 * q0 + q1 * q1 - 1.0
-            dG = -2.0 * (q0 * q0 / (s + r0) + q1 * q1 / (s + 1.0))
+            dG = -2.0 * (q0 * q0 * inv0 + q1 * q1 * inv1)
             step = -G / (dG if dG < 0 else -1.0)
             s_new = max(s + step, 0.0)
             converged = not abs(s_new - s) > 1e-15 * max(s_new, 1.0)
@@ -124,83 +140,83 @@ def nearest(
     return mux + (pu * mx - pw * my), muy + (pu * my + pw * mx)
 
 
-@njit(cache=True)
-def repel(
-    xx: float, xy: float, gx: float, gy: float,
-    mux: float, muy: float, a: float, b: float, d: float, vx: float, vy: float,
-    k: float, P: np.ndarray,
-) -> tuple[float, float]:
-    """field._repulsions for one robot and one region: eq (18) with SPEC's degenerate cases.
-
-    Returns exactly zero, without the ellipse solve, when no point of the region can be
-    within ``p0`` of the robot.
-    """
-    p0 = P[P0]
+@_kernel(inline="always")
+def far(
+    xx: float, xy: float, mux: float, muy: float, a: float, d: float, k: float, p0: float
+) -> bool:
+    """No point of the region (within ``k sqrt(tr Σ)`` of ``mu``) can be within ``p0`` of
+    the robot, by a margin far above rounding: its repulsion is exactly zero."""
     cx = xx - mux
     cy = xy - muy
     reach = (p0 + k * math.sqrt(max(a + d, 0.0))) * (1.0 + _SKIP_REL) + _SKIP_ABS * (
         abs(xx) + abs(xy) + abs(mux) + abs(muy)
     )
-    if cx * cx + cy * cy > reach * reach:
-        return 0.0, 0.0
+    return cx * cx + cy * cy > reach * reach
+
+
+@_kernel()
+def repel(
+    xx: float, xy: float, gx: float, gy: float,
+    mux: float, muy: float, a: float, b: float, d: float, vx: float, vy: float,
+    k: float, c2: float, p0: float, d_min: float, gradient: bool,
+) -> tuple[float, float]:
+    """field._repulsions for one robot and one region: eq (18) with SPEC's degenerate cases.
+
+    The directions the numpy path computes for every obstacle (from the centre, the
+    fallback normal) are computed here only where they are used: the same results.
+    """
     xdx, xdy = nearest(xx, xy, mux, muy, a, b, d, k)
     dirx, diry, dist = _unit(xx - xdx, xy - xdy)
-    fcx, fcy, dc = _unit(cx, cy)
-    if not dist > 0:
-        dirx, diry = fcx, fcy
-    known = dist > 0 or dc > 0
-    # Fallback: the normal of the obstacle's velocity, else of the goal direction, else +x.
-    fbx, fby = -vy, vx
-    if not math.sqrt(fbx * fbx + fby * fby) > 0:
-        fbx, fby = -(gy - xy), gx - xx
-    ux, uy, _ = _unit(fbx, fby)
-    if not math.sqrt(ux * ux + uy * uy) > 0:
-        ux, uy = 1.0, 0.0
-    if not known:
-        dirx, diry = ux, uy
     if not dist <= p0:
-        return 0.0 * dirx, 0.0 * diry
-    de = max(dist, P[D_MIN])
-    dep = de * de if P[GRADIENT] > 0 else de
-    mag = P[C2] * (1.0 / de - 1.0 / p0) / dep
+        return 0.0, 0.0
+    if not dist > 0:  # inside the region: push from its centre
+        dirx, diry, dc = _unit(xx - mux, xy - muy)
+        if not dc > 0:  # on the centre: the normal of the velocity, of the goal, or +x
+            fbx, fby = -vy, vx
+            if not math.sqrt(fbx * fbx + fby * fby) > 0:
+                fbx, fby = -(gy - xy), gx - xx
+            dirx, diry, _ = _unit(fbx, fby)
+            if not math.sqrt(dirx * dirx + diry * diry) > 0:
+                dirx, diry = 1.0, 0.0
+    de = max(dist, d_min)
+    dep = de * de if gradient else de
+    mag = c2 * (1.0 / de - 1.0 / p0) / dep
     return mag * dirx, mag * diry
 
 
-@njit(cache=True)
+@_kernel(inline="always")
 def region_of(
-    buf: np.ndarray, n: int, mode: int, P: np.ndarray
+    pos: np.ndarray, e: int, t: int, j: int, n: int, mode: int, window: int, h: float
 ) -> tuple[float, float, float, float, float, float, float]:
-    """The region of one obstacle from its last ``n >= 1`` positions ``buf[:n]`` (oldest
-    first): (mu_x, mu_y, sigma_x^2, sigma_xy, sigma_y^2, v_x, v_y).
+    """The region of obstacle ``j`` of episode ``e`` from its last ``n >= 1`` positions
+    ``pos[e, t - n + 1 : t + 1, j]``: (mu_x, mu_y, sigma_x^2, sigma_xy, sigma_y^2, v_x, v_y).
 
     ``apf``: the current position, no spread. ``paper``: eq (1) and eq (7)–(14) over the
     last ``window`` movements, covariance scaled by the horizon (``predict_region``).
     """
-    lx = buf[n - 1, 0]
-    ly = buf[n - 1, 1]
+    lx = pos[e, t, j, 0]
+    ly = pos[e, t, j, 1]
     if n < 2:
         return lx, ly, 0.0, 0.0, 0.0, 0.0, 0.0
-    vx = lx - buf[n - 2, 0]
-    vy = ly - buf[n - 2, 1]
+    vx = lx - pos[e, t - 1, j, 0]
+    vy = ly - pos[e, t - 1, j, 1]
     if mode == APF:
         return lx, ly, 0.0, 0.0, 0.0, vx, vy
-    h = P[HORIZON]
-    m = min(n, int(P[WINDOW]) + 1)
-    first = n - m
-    nm = m - 1
+    nm = min(n, window + 1) - 1
+    first = t - nm
     sx = 0.0
     sy = 0.0
-    for i in range(first + 1, n):  # eq (9)-(12)
-        sx += buf[i, 0] - buf[i - 1, 0]
-        sy += buf[i, 1] - buf[i - 1, 1]
+    for i in range(first + 1, t + 1):  # eq (9)-(12)
+        sx += pos[e, i, j, 0] - pos[e, i - 1, j, 0]
+        sy += pos[e, i, j, 1] - pos[e, i - 1, j, 1]
     mx = sx / nm
     my = sy / nm
     cxx = 0.0
     cxy = 0.0
     cyy = 0.0
-    for i in range(first + 1, n):  # eq (7), (8), (14)
-        dx = (buf[i, 0] - buf[i - 1, 0]) - mx
-        dy = (buf[i, 1] - buf[i - 1, 1]) - my
+    for i in range(first + 1, t + 1):  # eq (7), (8), (14)
+        dx = (pos[e, i, j, 0] - pos[e, i - 1, j, 0]) - mx
+        dy = (pos[e, i, j, 1] - pos[e, i - 1, j, 1]) - my
         cxx += dx * dx
         cxy += dx * dy
         cyy += dy * dy
@@ -209,7 +225,7 @@ def region_of(
     )
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _step(
     xx: float, xy: float, gx: float, gy: float, fx: float, fy: float, reach: float
 ) -> tuple[float, float]:
@@ -223,7 +239,7 @@ def _step(
     return nx, ny
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _towards(
     xx: float, xy: float, gx: float, gy: float, reach: float
 ) -> tuple[float, float]:
@@ -236,56 +252,78 @@ def _towards(
     return xx + reach * dx / dist, xy + reach * dy / dist
 
 
-@njit(cache=True)
+@_kernel(inline="always")
+def _plan_one(
+    mode: int, P: np.ndarray, pos: np.ndarray, runs: np.ndarray, e: int, t: int, tr: int,
+    H: int, xx: float, xy: float, gx: float, gy: float, reach: float,
+    vmax: np.ndarray, track: bool,
+) -> tuple[float, float]:
+    """The next position of robot ``e`` at ``(xx, xy)``: obstacles ``pos[e, :t+1, j]`` of
+    which the last ``min(runs[e, tr, j], H)`` are the obstacle's observed history.
+
+    With ``track`` (an episode stepped from its start), ``vmax[e, j]`` keeps the longest
+    movement of obstacle ``j`` so far: its region lies within ``(h + k sqrt(h)) vmax`` of
+    its current position (``|mu - r_i| = h |Δr_i|``, ``λ_max <= tr Σ <= h max |Δr|²``), so
+    an obstacle farther than ``p0`` beyond that is skipped before its statistics.
+    """
+    if mode == STRAIGHT:
+        return _towards(xx, xy, gx, gy, reach)
+    c2, p0, d_min = P[C2], P[P0], P[D_MIN]
+    gradient = P[GRADIENT] > 0
+    window, h = int(P[WINDOW]), P[HORIZON]
+    k = P[K] if mode == PAPER else 0.0
+    spread = h + k * math.sqrt(h)
+    sx = 0.0
+    sy = 0.0
+    for j in range(pos.shape[2]):
+        n = min(int(runs[e, tr, j]), H)
+        if n <= 0:
+            continue
+        if track and mode == PAPER:
+            lx = pos[e, t, j, 0]
+            ly = pos[e, t, j, 1]
+            if n >= 2:
+                mx = lx - pos[e, t - 1, j, 0]
+                my = ly - pos[e, t - 1, j, 1]
+                vmax[e, j] = max(vmax[e, j], math.sqrt(mx * mx + my * my))
+            if far(xx, xy, lx, ly, 0.0, 0.0, 0.0, p0 + spread * vmax[e, j]):
+                continue
+        mux, muy, a, b, d, vx, vy = region_of(pos, e, t, j, n, mode, window, h)
+        if far(xx, xy, mux, muy, a, d, k, p0):
+            continue
+        fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, c2, p0, d_min, gradient)
+        sx += fx
+        sy += fy
+    fx = -P[C1] * (xx - gx) + sx  # eq (17), (19)
+    fy = -P[C1] * (xy - gy) + sy
+    return _step(xx, xy, gx, gy, fx, fy, reach)
+
+
+@_kernel()
 def plan_tracks(
     mode: int, P: np.ndarray, x: np.ndarray, goal: np.ndarray, pos: np.ndarray,
     runs: np.ndarray, t: int, tr: int, H: int, reach: np.ndarray, idx: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Plan episodes ``idx``: robots ``x[e]``, obstacles ``pos[e, :t+1, j]`` of which the
-    last ``min(runs[e, tr, j], H)`` are the obstacle's observed history (0: absent).
-
-    ``pos (E, T, N, 2)``, ``runs (E, T', N)``; writes ``out (len(idx), 2)``.
-    """
-    n_obs = pos.shape[2]
-    buf = np.empty((max(H, 1), 2))
-    c1 = P[C1]
-    k = P[K] if mode == PAPER else 0.0
+    """Plan episodes ``idx`` at sample ``t`` (:func:`_plan_one`); ``pos (E, T, N, 2)``,
+    ``runs (E, T', N)`` read at ``tr``; writes ``out (len(idx), 2)``."""
     for i in range(idx.shape[0]):
         e = idx[i]
-        xx = x[e, 0]
-        xy = x[e, 1]
-        gx = goal[e, 0]
-        gy = goal[e, 1]
-        if mode == STRAIGHT:
-            out[i, 0], out[i, 1] = _towards(xx, xy, gx, gy, reach[e])
-            continue
-        sx = 0.0
-        sy = 0.0
-        for j in range(n_obs):
-            n = min(int(runs[e, tr, j]), H)
-            if n <= 0:
-                continue
-            for h in range(n):
-                buf[h, 0] = pos[e, t - n + 1 + h, j, 0]
-                buf[h, 1] = pos[e, t - n + 1 + h, j, 1]
-            mux, muy, a, b, d, vx, vy = region_of(buf, n, mode, P)
-            fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, P)
-            sx += fx
-            sy += fy
-        fx = -c1 * (xx - gx) + sx  # eq (17), (19)
-        fy = -c1 * (xy - gy) + sy
-        out[i, 0], out[i, 1] = _step(xx, xy, gx, gy, fx, fy, reach[e])
+        out[i, 0], out[i, 1] = _plan_one(
+            mode, P, pos, runs, e, t, tr, H, x[e, 0], x[e, 1], goal[e, 0], goal[e, 1],
+            reach[e], reach[:1].reshape(1, 1), False,
+        )
 
 
-@njit(cache=True)
+@_kernel()
 def plan_histories(
     mode: int, P: np.ndarray, x: np.ndarray, goal: np.ndarray, hist: np.ndarray,
     lengths: np.ndarray, H: int, reach: float, out: np.ndarray,
 ) -> int:
-    """One robot: ``hist (N, T, 2)`` whose row ``j`` holds its history in its last
-    ``lengths[j]`` entries. Checks every history entry, ``x`` and ``goal`` for finiteness
-    first (returns BAD_X, BAD_GOAL or BAD_HISTORY, nothing planned); writes ``out (2,)``."""
+    """One robot: ``hist (1, T, N, 2)`` (time before obstacle, the layout of
+    :func:`plan_tracks`) whose obstacle ``j`` is observed in its last ``lengths[j]``
+    samples. Checks every observed position, ``x`` and ``goal`` for finiteness first
+    (returns BAD_X, BAD_GOAL or BAD_HISTORY, nothing planned); writes ``out (2,)``."""
     xx = x[0]
     xy = x[1]
     gx = goal[0]
@@ -294,15 +332,17 @@ def plan_histories(
         return BAD_X
     if not (math.isfinite(gx) and math.isfinite(gy)):
         return BAD_GOAL
-    n_obs, T = hist.shape[0], hist.shape[1]
+    T, n_obs = hist.shape[1], hist.shape[2]
     for j in range(n_obs):
         for h in range(T - lengths[j], T):
-            if not (math.isfinite(hist[j, h, 0]) and math.isfinite(hist[j, h, 1])):
+            if not (math.isfinite(hist[0, h, j, 0]) and math.isfinite(hist[0, h, j, 1])):
                 return BAD_HISTORY
     if mode == STRAIGHT:
         out[0], out[1] = _towards(xx, xy, gx, gy, reach)
         return OK
-    buf = np.empty((max(H, 1), 2))
+    c2, p0, d_min = P[C2], P[P0], P[D_MIN]
+    gradient = P[GRADIENT] > 0
+    window, h = int(P[WINDOW]), P[HORIZON]
     k = P[K] if mode == PAPER else 0.0
     sx = 0.0
     sy = 0.0
@@ -310,11 +350,10 @@ def plan_histories(
         n = min(int(lengths[j]), H)
         if n <= 0:
             continue
-        for h in range(n):
-            buf[h, 0] = hist[j, T - n + h, 0]
-            buf[h, 1] = hist[j, T - n + h, 1]
-        mux, muy, a, b, d, vx, vy = region_of(buf, n, mode, P)
-        fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, P)
+        mux, muy, a, b, d, vx, vy = region_of(hist, 0, T - 1, j, n, mode, window, h)
+        if far(xx, xy, mux, muy, a, d, k, p0):
+            continue
+        fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vx, vy, k, c2, p0, d_min, gradient)
         sx += fx
         sy += fy
     fx = -P[C1] * (xx - gx) + sx
@@ -323,7 +362,7 @@ def plan_histories(
     return OK
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _swept(
     ax0: float, ay0: float, ax1: float, ay1: float,
     bx0: float, by0: float, bx1: float, by1: float,
@@ -342,7 +381,60 @@ def _swept(
     return math.sqrt(cx * cx + cy * cy)
 
 
-@njit(cache=True)
+@_kernel(inline="always")
+def _advance_one(
+    e: int, t: int, ax1: float, ay1: float, pos: np.ndarray, present: np.ndarray,
+    radii: np.ndarray, x: np.ndarray, goal: np.ndarray, tol: np.ndarray,
+    progress: np.ndarray, stuck_steps: np.ndarray, robot: np.ndarray, clear: np.ndarray,
+    min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
+    best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
+) -> None:
+    """EpisodeStepper.advance of episode ``e`` from step ``t`` to ``(ax1, ay1)``: the swept
+    clearance to every obstacle present at ``t + 1``, the metrics, the goal and stuck
+    rules."""
+    steps = t + 1
+    ax0 = x[e, 0]
+    ay0 = x[e, 1]
+    sc = np.inf
+    md = np.inf
+    seen = False
+    for j in range(pos.shape[2]):
+        if not present[e, steps, j]:
+            continue
+        bx1 = pos[e, steps, j, 0]
+        by1 = pos[e, steps, j, 1]
+        if present[e, t, j]:
+            dist = _swept(ax0, ay0, ax1, ay1, pos[e, t, j, 0], pos[e, t, j, 1], bx1, by1)
+        else:  # appears at the end of the step
+            dx = bx1 - ax1
+            dy = by1 - ay1
+            dist = math.sqrt(dx * dx + dy * dy)
+        sc = min(sc, dist - radii[e, j])
+        md = min(md, dist)
+        seen = True
+    if seen:
+        min_dist[e] = min(min_dist[e], md)
+        min_clear[e] = min(min_clear[e], sc)
+        if sc < 0 and first_coll[e] < 0:
+            first_coll[e] = steps
+    clear[e, t] = sc
+    x[e, 0] = ax1
+    x[e, 1] = ay1
+    robot[e, steps, 0] = ax1
+    robot[e, steps, 1] = ay1
+    gx = goal[e, 0] - ax1
+    gy = goal[e, 1] - ay1
+    gd = math.sqrt(gx * gx + gy * gy)
+    if gd <= tol[e]:
+        reached[e] = True
+    if gd < best_d[e] - progress[e]:
+        best_d[e] = gd
+        best_at[e] = steps
+    elif steps - best_at[e] >= stuck_steps[e] and not reached[e]:
+        stuck[e] = True
+
+
+@_kernel()
 def advance(
     t: int, pos: np.ndarray, present: np.ndarray, radii: np.ndarray, idx: np.ndarray,
     x: np.ndarray, x_next: np.ndarray, goal: np.ndarray, tol: np.ndarray,
@@ -350,51 +442,77 @@ def advance(
     min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
     best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
 ) -> None:
-    """EpisodeStepper.advance for episodes ``idx`` at step ``t``: the swept clearance to
-    every obstacle present at ``t + 1``, the metrics, the goal and stuck rules."""
-    steps = t + 1
-    n_obs = pos.shape[2]
+    """One step of episodes ``idx`` (all at step ``t``) to ``x_next (len(idx), 2)``."""
     for i in range(idx.shape[0]):
-        e = idx[i]
-        ax0 = x[e, 0]
-        ay0 = x[e, 1]
-        ax1 = x_next[i, 0]
-        ay1 = x_next[i, 1]
-        sc = np.inf
-        md = np.inf
-        seen = False
-        for j in range(n_obs):
-            if not present[e, steps, j]:
-                continue
-            bx1 = pos[e, steps, j, 0]
-            by1 = pos[e, steps, j, 1]
-            if present[e, t, j]:
-                dist = _swept(ax0, ay0, ax1, ay1, pos[e, t, j, 0], pos[e, t, j, 1], bx1, by1)
-            else:  # appears at the end of the step
-                dx = bx1 - ax1
-                dy = by1 - ay1
-                dist = math.sqrt(dx * dx + dy * dy)
-            c = dist - radii[e, j]
-            sc = min(sc, c)
-            md = min(md, dist)
-            seen = True
-        if seen:
-            min_dist[e] = min(min_dist[e], md)
-            min_clear[e] = min(min_clear[e], sc)
-            if sc < 0 and first_coll[e] < 0:
-                first_coll[e] = steps
-        clear[e, t] = sc
-        x[e, 0] = ax1
-        x[e, 1] = ay1
-        robot[e, steps, 0] = ax1
-        robot[e, steps, 1] = ay1
-        gx = goal[e, 0] - ax1
-        gy = goal[e, 1] - ay1
-        gd = math.sqrt(gx * gx + gy * gy)
-        if gd <= tol[e]:
-            reached[e] = True
-        if gd < best_d[e] - progress[e]:
-            best_d[e] = gd
-            best_at[e] = steps
-        elif steps - best_at[e] >= stuck_steps[e] and not reached[e]:
-            stuck[e] = True
+        _advance_one(
+            idx[i], t, x_next[i, 0], x_next[i, 1], pos, present, radii, x, goal, tol,
+            progress, stuck_steps, robot, clear, min_dist, min_clear, first_coll, best_d,
+            best_at, reached, stuck,
+        )
+
+
+@_kernel(inline="always")
+def _episode(
+    e: int, mode: int, P: np.ndarray, H: int, pos: np.ndarray, runs: np.ndarray,
+    present: np.ndarray, radii: np.ndarray, reach: np.ndarray, max_steps: np.ndarray,
+    stop: np.ndarray, steps: np.ndarray, x: np.ndarray, goal: np.ndarray, tol: np.ndarray,
+    progress: np.ndarray, stuck_steps: np.ndarray, robot: np.ndarray, clear: np.ndarray,
+    min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
+    best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
+    vmax: np.ndarray,
+) -> None:
+    """Episode ``e`` from its start to its end (the lockstep loop's rules); ``vmax (E, N)``
+    zero at the start (see :func:`_plan_one`)."""
+    while not (
+        reached[e] or (first_coll[e] >= 0 and stop[e]) or stuck[e] or steps[e] >= max_steps[e]
+    ):
+        t = steps[e]
+        nx, ny = _plan_one(
+            mode, P, pos, runs, e, t, t, H, x[e, 0], x[e, 1], goal[e, 0], goal[e, 1], reach[e],
+            vmax, True,
+        )
+        _advance_one(
+            e, t, nx, ny, pos, present, radii, x, goal, tol, progress, stuck_steps, robot,
+            clear, min_dist, min_clear, first_coll, best_d, best_at, reached, stuck,
+        )
+        steps[e] = t + 1
+
+
+@_kernel()
+def run_episodes(
+    idx: np.ndarray, mode: int, P: np.ndarray, H: int, pos: np.ndarray, runs: np.ndarray,
+    present: np.ndarray, radii: np.ndarray, reach: np.ndarray, max_steps: np.ndarray,
+    stop: np.ndarray, steps: np.ndarray, x: np.ndarray, goal: np.ndarray, tol: np.ndarray,
+    progress: np.ndarray, stuck_steps: np.ndarray, robot: np.ndarray, clear: np.ndarray,
+    min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
+    best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
+    vmax: np.ndarray,
+) -> None:
+    """Episodes ``idx`` run to the end, one after the other (episode-major: an episode's
+    tracks stay in cache for its whole life; the same arithmetic as the lockstep loop)."""
+    for i in range(idx.shape[0]):
+        _episode(
+            idx[i], mode, P, H, pos, runs, present, radii, reach, max_steps, stop, steps, x,
+            goal, tol, progress, stuck_steps, robot, clear, min_dist, min_clear, first_coll,
+            best_d, best_at, reached, stuck, vmax,
+        )
+
+
+@_kernel(parallel=True)
+def run_episodes_parallel(
+    idx: np.ndarray, mode: int, P: np.ndarray, H: int, pos: np.ndarray, runs: np.ndarray,
+    present: np.ndarray, radii: np.ndarray, reach: np.ndarray, max_steps: np.ndarray,
+    stop: np.ndarray, steps: np.ndarray, x: np.ndarray, goal: np.ndarray, tol: np.ndarray,
+    progress: np.ndarray, stuck_steps: np.ndarray, robot: np.ndarray, clear: np.ndarray,
+    min_dist: np.ndarray, min_clear: np.ndarray, first_coll: np.ndarray,
+    best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
+    vmax: np.ndarray,
+) -> None:
+    """:func:`run_episodes` with the episodes spread over threads (each episode is written
+    by one thread only: the same results)."""
+    for i in prange(idx.shape[0]):
+        _episode(
+            idx[i], mode, P, H, pos, runs, present, radii, reach, max_steps, stop, steps, x,
+            goal, tol, progress, stuck_steps, robot, clear, min_dist, min_clear, first_coll,
+            best_d, best_at, reached, stuck, vmax,
+        )

@@ -12,7 +12,8 @@ backends with the same results:
   :meth:`~probavoid.field.PotentialField.step` and friends), unchecked.
 
 Choose with :func:`set_backend` / :func:`use_backend`, or the environment variable
-``PROBAVOID_KERNEL=numba|numpy|auto`` (``auto``: numba if importable).
+``PROBAVOID_KERNEL=numba|numpy|auto`` (``auto``: numba if importable). The compiled batch
+engine runs on one thread unless :func:`set_threads` or ``PROBAVOID_THREADS`` says more.
 
 A :class:`FieldKernel` describes what a stateless planner computes (``straight``, ``apf``,
 ``paper``; see :meth:`probavoid.planners.Planner.kernel`). Histories reach the kernel
@@ -48,6 +49,8 @@ __all__ = [
     "plan_tracks",
     "plan_windows",
     "set_backend",
+    "set_threads",
+    "threads",
     "use_backend",
 ]
 
@@ -59,7 +62,10 @@ BACKENDS: tuple[Backend, ...] = ("numba", "numpy")
 ENV_VAR = "PROBAVOID_KERNEL"
 _MODES: dict[str, int] = {"straight": 0, "apf": 1, "paper": 2}
 
+THREADS_VAR = "PROBAVOID_THREADS"
+
 _chosen: str | None = None
+_threads: int | None = None
 _jit_module: ModuleType | None = None
 
 
@@ -101,6 +107,32 @@ def use_backend(name: str) -> Iterator[None]:
         yield
     finally:
         _chosen = before
+
+
+def threads() -> int:
+    """Threads of the compiled batch engine: :func:`set_threads`'s choice, else
+    ``$PROBAVOID_THREADS``, else 1 (episodes spread over threads give the same results)."""
+    n = _threads if _threads is not None else os.environ.get(THREADS_VAR, "1").strip()
+    try:
+        value = int(n)
+    except ValueError:
+        raise ValueError(f"{THREADS_VAR}: expected a positive integer, got {n!r}") from None
+    if value < 1:
+        raise ValueError(f"{THREADS_VAR}: expected a positive integer, got {n!r}")
+    if value > 1:
+        import numba
+
+        value = min(value, int(getattr(numba.config, "NUMBA_NUM_THREADS", value)))
+        numba.set_num_threads(value)
+    return value
+
+
+def set_threads(n: int | None) -> None:
+    """Run the compiled batch engine on ``n`` threads (``None``: back to the default)."""
+    global _threads
+    if n is not None and (int(n) != n or n < 1):
+        raise ValueError(f"threads: expected a positive integer, got {n!r}")
+    _threads = None if n is None else int(n)
 
 
 def jit() -> ModuleType:
@@ -275,7 +307,8 @@ def plan_histories(
     if backend() == "numba":
         out = np.empty(2)
         status = jit().plan_histories(
-            spec.code, spec.params, x, goal, hist, lengths, spec.positions, reach, out
+            spec.code, spec.params, x, goal, hist.transpose(1, 0, 2)[None], lengths,
+            spec.positions, reach, out,
         )
         return _BAD[status] if status else out
     if not np.all(np.isfinite(x)):

@@ -147,7 +147,7 @@ def principal_axes(cov: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
     vx = np.where(half_diff >= 0, 1.0 + p, q)
     vy = np.where(half_diff >= 0, q, 1.0 - p)
     sign = np.where(vx < 0, -1.0, 1.0)
-    norm = np.hypot(vx, vy)
+    norm = np.sqrt(vx * vx + vy * vy)  # 1 <= norm <= sqrt(5): no overflow, no underflow
     major = np.stack([sign * vx / norm, sign * vy / norm], axis=-1)
     return lam1, lam2, major
 
@@ -257,10 +257,13 @@ def _nearest_point(xq: FloatArray, mu: FloatArray, c: FloatArray, k: float) -> F
         for _ in range(_NEWTON_MAX_ITER):
             if not np.any(active):
                 break
-            q0 = a / (s + r0)
-            q1 = z1 / (s + 1.0)
+            # Two reciprocals instead of four divisions (the compiled twin does the same).
+            inv0 = 1.0 / (s + r0)
+            inv1 = 1.0 / (s + 1.0)
+            q0 = a * inv0
+            q1 = z1 * inv1
             G = q0 * q0 + q1 * q1 - 1.0
-            dG = -2.0 * (q0 * q0 / (s + r0) + q1 * q1 / (s + 1.0))
+            dG = -2.0 * (q0 * q0 * inv0 + q1 * q1 * inv1)
             step = np.where(active, -G / np.where(dG < 0, dG, -1.0), 0.0)
             s_new = np.maximum(s + step, 0.0)
             active = active & (np.abs(s_new - s) > 1e-15 * np.maximum(s_new, 1.0))

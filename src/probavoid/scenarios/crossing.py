@@ -1,14 +1,15 @@
-"""Many obstacles crossing the robot's path: the paper suite's ``random`` pattern with ``N``
-obstacles (the scaling and study scenario of the benchmarks).
+"""Crossing traffic: the paper suite's ``random`` pattern with ``N`` obstacles (the scaling
+and study scenario of the benchmarks).
 
-The paper's geometry: the robot from ``(0, 0)`` to ``(10, 10)`` at 0.5 m per step,
-``dt = 1 s``, 100 steps. The obstacles start on the circle of radius ``5 sqrt(2)`` around
-the crossing ``(5, 5)`` — the circle through the robot's start and goal — half of them
-spread over the arc of ±70° around the paper's start ``(10, 0)`` (bearing -45°), the other
-half around its mirror ``(0, 10)`` (bearing 135°), so none starts on the robot's path.
-Each heads for the crossing and, per step, draws its speed ``U(0, 1)`` m/s and its heading
-``nominal + U(-60°, 60°)``, as the paper's ``random`` pattern. ``N = 2`` is the paper's
-obstacle and its mirror. Radii 0.3 m.
+The paper's task: the robot from ``(0, 0)`` to ``(10, 10)`` at 0.5 m per step, ``dt = 1 s``,
+100 steps. Two streams of obstacles cross its path: obstacle ``j`` aims at the point
+``s_j`` metres along the path from the crossing ``(5, 5)`` (``s_j`` evenly spread over
+``[-5, 5]``) and starts ``5 sqrt(2)`` m from it, perpendicular to the path — the even ones
+from the right (heading 135°, like the paper's obstacle), the odd ones from the left
+(heading -45°). Each, per step, draws its speed ``U(0, 1)`` m/s and its heading
+``nominal + U(-60°, 60°)``, as the paper's ``random`` pattern; at its mean speed it
+reaches the path when the robot reaches the crossing. ``N = 1`` is the paper's
+``random`` obstacle. Radii 0.3 m.
 
 Random draws: ``numpy.random.default_rng(seed)``: speeds ``(steps, N)`` first, then the
 heading offsets ``(steps, N)``. :meth:`CrossingObstacles.batch` draws the same numbers for
@@ -41,24 +42,21 @@ __all__ = ["CrossingObstacles", "crossing_scenario", "crossing_starts"]
 FloatArray = NDArray[np.float64]
 
 CENTRE = (5.0, 5.0)
-CIRCLE = 5.0 * np.sqrt(2.0)
-#: Half-width of each arc of starts, degrees.
-ARC_DEG = 70.0
+#: Distance of the starts from the path, metres (the paper's: (10, 0) from (5, 5)).
+OFFSET = 5.0 * np.sqrt(2.0)
+#: The aims spread over this many metres of the path, centred on the crossing.
+SPREAD = 10.0
 
 
 def crossing_starts(n_obstacles: int) -> tuple[FloatArray, FloatArray]:
     """Start positions ``(N, 2)`` and nominal headings ``(N,)`` (degrees) of ``N`` obstacles."""
     n = positive_int(n_obstacles, "n_obstacles", allow_zero=True)
-    right, left = (n + 1) // 2, n // 2
-    bearings = []
-    for m, centre in ((right, -45.0), (left, 135.0)):
-        bearings.append(centre + 2 * ARC_DEG * ((np.arange(m) + 0.5) / max(m, 1) - 0.5))
-    # Alternate sides so that the first obstacles are the paper's and its mirror.
-    order = np.empty(n)
-    order[0::2], order[1::2] = bearings[0], bearings[1]
-    rad = np.deg2rad(order)
-    start = np.array(CENTRE) + CIRCLE * np.stack([np.cos(rad), np.sin(rad)], axis=-1)
-    return start.reshape(n, 2), (order + 180.0) % 360.0
+    along = SPREAD * ((np.arange(n) + 0.5) / max(n, 1) - 0.5)
+    side = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)  # +1: right of the path
+    path, normal = np.array([1.0, 1.0]) / np.sqrt(2.0), np.array([1.0, -1.0]) / np.sqrt(2.0)
+    aim = np.array(CENTRE) + along[:, None] * path
+    start = aim + (side * OFFSET)[:, None] * normal
+    return start.reshape(n, 2), np.where(side > 0, 135.0, -45.0)
 
 
 @dataclass(frozen=True)

@@ -333,6 +333,28 @@ class BatchEpisodes:
         self.t = t + 1
         return self.clear[idx, t]
 
+    def run_compiled(self, spec: kernel.FieldKernel, reach: FloatArray) -> None:
+        """Every running episode to its end in one call of the compiled kernel, episode
+        after episode (each episode's tracks stay in cache; :func:`kernel.threads` > 1
+        spreads the episodes over threads). The same arithmetic as stepping them together
+        with :func:`kernel.plan_tracks` and :meth:`advance`."""
+        idx = self.active()
+        if idx.size == 0:
+            return
+        if self.t != 0:
+            raise RuntimeError("run_compiled: the episodes must start from their first step")
+        jit = kernel.jit()
+        run = jit.run_episodes_parallel if kernel.threads() > 1 else jit.run_episodes
+        run(
+            idx, spec.code, spec.params, min(spec.positions, MAX_HISTORY), self.positions,
+            self.runs, self.present, self.radii, np.ascontiguousarray(reach), self.max_steps,
+            self.stop_on_collision, self.steps, self.x, self.goal, self.tol, self.progress,
+            self.stuck_steps, self.robot, self.clear, self.min_distance, self.min_clearance,
+            self.first_collision, self.best_goal_dist, self.best_at, self.reached, self.stuck,
+            np.zeros(self.radii.shape),
+        )
+        self.t = int(self.steps.max())
+
     def _advance_numpy(self, idx: NDArray[np.intp], xn: FloatArray) -> None:
         t, steps = self.t, self.t + 1
         now, nxt = self.present[idx, t], self.present[idx, steps]
@@ -408,6 +430,9 @@ def run_batch(batch: BatchEpisodes, planner: Planner | Sequence[Planner]) -> Bat
     spec = planner.kernel() if isinstance(planner, Planner) else None
     if spec is not None:
         reach = spec.reach(batch.speed, batch.dt)
+        if kernel.backend() == "numba":
+            batch.run_compiled(spec, reach)
+            return batch
         while (idx := batch.active()).size:
             x_next = kernel.plan_tracks(
                 spec, batch.x, batch.goal, batch.positions, batch.runs, batch.t, reach, idx,
