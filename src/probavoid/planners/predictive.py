@@ -494,7 +494,7 @@ class PredictivePlanner(Planner):
         info = self.info
         reach = info.speed * dt
         dist_goal = float(np.hypot(*(goal - x)))
-        self._track_progress(x, dist_goal, dt)
+        self._track_progress(x, dist_goal, dt, _static_scene(x, histories, dt))
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
         viol = np.zeros(cand.shape[0])
@@ -620,7 +620,9 @@ class PredictivePlanner(Planner):
 
     # --- local minima --------------------------------------------------------------------
 
-    def _track_progress(self, x: FloatArray, dist_goal: float, dt: float) -> None:
+    def _track_progress(
+        self, x: FloatArray, dist_goal: float, dt: float, static: bool = True
+    ) -> None:
         now = self._t
         if not self._trail:
             self._trail.append((now, x.copy()))
@@ -637,7 +639,10 @@ class PredictivePlanner(Planner):
             if idle >= self.stuck_s:
                 self.status = "stuck"
             return
-        if idle >= self.detect_s or self._oscillating(now):
+        # Only a static neighbourhood makes a true local minimum: among moving obstacles,
+        # waiting (or weaving) resolves itself as they pass, and escaping sideways was
+        # measured to turn those waits into lost progress (the ablation).
+        if static and (idle >= self.detect_s or self._oscillating(now)):
             # Still without progress after stuck_s: report it, and keep escaping (to
             # the other side each time) — the control loop decides when to give up.
             self.status = "stuck" if idle >= self.stuck_s else "escaping"
@@ -681,6 +686,26 @@ class PredictivePlanner(Planner):
         if abs(scores[0] - scores[1]) <= 1e-9:
             return -1.0
         return 1.0 if scores[0] < scores[1] else -1.0
+
+
+#: Obstacles within this distance (m) of the robot decide whether its neighbourhood is static.
+STATIC_RADIUS_M = 5.0
+#: An obstacle whose recent mean speed (last ``STATIC_MOVES`` movements) is below this (m/s)
+#: counts as static.
+STATIC_SPEED = 0.1
+STATIC_MOVES = 5
+
+
+def _static_scene(x: FloatArray, histories: list[FloatArray], dt: float) -> bool:
+    """Whether every obstacle near the robot stands (nearly) still."""
+    for h in histories:
+        if len(h) < 2 or np.hypot(*(h[-1] - x)) > STATIC_RADIUS_M:
+            continue
+        recent = h[-(STATIC_MOVES + 1) :]
+        speed = np.hypot(*(recent[-1] - recent[0])) / ((len(recent) - 1) * dt)
+        if speed > STATIC_SPEED:
+            return False
+    return True
 
 
 def _parse_speeds(speeds: tuple[float, ...] | list[float] | str) -> tuple[float, ...]:
