@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: install demo test lint bench results ablation clean
+.PHONY: install demo test lint bench bench-readme results ablation clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -30,8 +30,14 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check src tests benchmarks || true
 	$(VENV)/bin/mypy
 
+## Benchmarks: latency, batch throughput and scaling, suites, peers, memory, study, dask
+## (a few minutes; BENCH_ARGS=--full-study runs the study at 1,000,000 episodes)
 bench: $(STAMP)
-	MPLBACKEND=Agg $(PY) benchmarks/run.py --out $(OUT)/bench
+	MPLBACKEND=Agg $(PY) benchmarks/run.py --out $(OUT)/bench $(BENCH_ARGS)
+
+## Fill the README's performance section from the last `make bench`
+bench-readme: $(STAMP)
+	MPLBACKEND=Agg $(PY) benchmarks/run.py --from-json $(OUT)/bench/bench.json --readme README.md
 
 ## Ablation of the predictive planner (each ingredient off in turn) -> $(OUT)/ablation
 ablation: $(STAMP)

@@ -1,29 +1,77 @@
-"""Benchmarks: planning-step latency and suite wall time (medians, this machine).
+"""probavoid's benchmarks (``make bench``): one run, one table, one JSON.
 
-    python benchmarks/run.py --out out/bench
+    python benchmarks/run.py --out out/bench [--quick] [--full-study] [--skip-sweep]
+    python benchmarks/run.py --readme README.md --from-json out/bench/bench.json
 
-Prints a table and writes ``bench.json``. Timing lives here, never in the tests.
+(a) planning-step latency, one robot, N = 1, 10, 100, 1000 obstacles (``plan()``, full
+    algorithm: regions, ellipse solves, field, step), compiled and numpy;
+(b) batch throughput in ns per obstacle-step (the whole engine: prediction, region, X_d,
+    field, step, swept collision check, metrics) at 10,000 episodes x 10 obstacles, and its
+    scaling in episodes (1 ... 100,000) and obstacles (1 ... 1,000), log-log plot;
+(c) wall time of the paper suite (4 patterns x 1000 seeds) and the crowd suite (500
+    episodes, ORCA humans included);
+(d) the same kind of work done by a pure-Python step (``benchmarks/pyref.py``), pyrvo's
+    ORCA and pysocialforce, per agent-step, and the ratios;
+(e) peak memory of (b), and a chunked study of 100,000 episodes x 10 obstacles (1,000,000
+    with ``--full-study``) in bounded memory, with a progress bar;
+plus the dask sweep's speed-up on 2 workers over 1, import time and compilation.
+
+Medians of repeated runs, wall clock, on whatever machine runs it (stated in the JSON).
+Timing lives here, never in the tests.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
 import os
 import platform
+import re
 import statistics
+import subprocess
+import sys
+import tempfile
+import threading
 import time
+import tracemalloc
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 import probavoid as pa
+from probavoid import kernel
+from probavoid.bench import run_bench, suite_episodes
+from probavoid.region import principal_axes
+from probavoid.scenarios.crossing import crossing_scenario
+from probavoid.sim.batch import BatchEpisodes, run_batch, run_study
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import pyref  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+console = Console(width=130)
+RESULTS: dict[str, dict[str, Any]] = {}
 
 
-def _median_time(fn, repeat: int, number: int) -> float:
-    """Median seconds per call over ``repeat`` rounds of ``number`` calls."""
+def record(key: str, value: float, unit: str, target: str | None = None,
+           ok: bool | None = None, note: str = "") -> None:
+    RESULTS[key] = {"value": value, "unit": unit, "target": target, "ok": ok, "note": note}
+
+
+def median_time(fn: Callable[[], object], repeat: int = 7, min_s: float = 0.05) -> float:
+    """Median seconds per call over ``repeat`` rounds (each round at least ``min_s``)."""
+    fn()
+    t0 = time.perf_counter()
+    fn()
+    once = max(time.perf_counter() - t0, 1e-7)
+    number = max(1, int(min_s / once))
     rounds = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -33,48 +81,552 @@ def _median_time(fn, repeat: int, number: int) -> float:
     return statistics.median(rounds)
 
 
-def planning_latency(n_obstacles: int, rng: np.random.Generator) -> float:
+def machine() -> dict[str, Any]:
+    model = platform.processor()
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    import numba
+
+    return {
+        "cpus": os.cpu_count(),
+        "cpu": model,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "platform": platform.platform(),
+        "load_average_at_start": list(os.getloadavg()),
+    }
+
+
+# --- (a) latency ------------------------------------------------------------------------------
+
+
+def crowd_histories(rng: np.random.Generator, n: int, t: int = 20) -> np.ndarray:
+    """(n, t, 2) pedestrians now within 3 m of a robot at the origin, having walked at
+    ~0.2 m per step (0.4 s steps) with some jitter."""
+    heading = rng.uniform(0, 2 * np.pi, (n, 1))
+    vel = 0.2 * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    moves = vel + rng.normal(0, 0.05, (n, t - 1, 2))
+    path = np.concatenate([np.zeros((n, 1, 2)), np.cumsum(moves, axis=1)], axis=1)
+    return rng.uniform(-3, 3, (n, 1, 2)) + path - path[:, -1:]
+
+
+def near_fraction(hist: np.ndarray, x: np.ndarray) -> float:
+    """Fraction of obstacles whose region comes within p0 of the robot (the ellipse is
+    solved for those)."""
+    r = pa.predict_region(hist[:, -6:])
+    lam1, _, _ = principal_axes(r.cov)
+    d = np.hypot(*(x - r.mean).T)
+    return float(np.mean(d <= 1.0 + 2.0 * np.sqrt(lam1)))
+
+
+def latency(quick: bool) -> None:
+    rng = np.random.default_rng(0)
     planner = pa.make_planner("paper")
-    hist = rng.normal(size=(n_obstacles, 6, 2)).cumsum(axis=1)
     x, goal = np.zeros(2), np.array([10.0, 10.0])
-    number = max(1, 2000 // max(1, n_obstacles))
-    return _median_time(lambda: planner.plan(x, goal, hist), repeat=7, number=number)
+    for n in (1, 10, 100, 1000):
+        hist = crowd_histories(rng, n)
+        t_jit = median_time(lambda h=hist: planner.plan(x, goal, h))
+        with kernel.use_backend("numpy"):
+            t_np = median_time(lambda h=hist: planner.plan(x, goal, h), repeat=3 if quick else 5)
+        target = {10: 10e-6, 100: 25e-6}.get(n)
+        record(f"a.latency.numba.N={n}", t_jit * 1e6, "us",
+               f"<= {target * 1e6:.0f} us" if target else None,
+               t_jit <= target if target else None,
+               f"{near_fraction(hist, x):.0%} of regions within p0 (ellipse solved)")
+        record(f"a.latency.numpy.N={n}", t_np * 1e6, "us")
+    hist = crowd_histories(rng, 10)
+    regions = pa.predict_region(hist[:, -6:])
+    field = pa.PotentialField()
+    t = median_time(lambda: field.step(x, goal, regions))
+    record("a.field_step.numpy.N=10", t * 1e6, "us", note="PotentialField.step, regions given")
 
 
-def suite_wall_time(planner: str, seeds: int) -> float:
+# --- (b) batch throughput ---------------------------------------------------------------------
+
+
+def engine_run(n_obs: int, n_ep: int, threads: int = 1, repeat: int = 3,
+               planner: str = "paper", chunk: int = 10_000) -> dict[str, float]:
+    """Median seconds of the engine (episode setup + run) on the crossing scenario, and
+    the obstacle-steps done; the tracks are generated beforehand (not timed)."""
+    sc = crossing_scenario(n_obs)
+    p = pa.make_planner(planner)
+    kernel.set_threads(threads)
+    try:
+        chunks = [range(lo, min(lo + chunk, n_ep)) for lo in range(0, n_ep, chunk)]
+        setup, run, best, work = [], [], [], 0
+        gen = 0.0
+        for c in chunks:
+            t0 = time.perf_counter()
+            tracks = sc.obstacles.batch(c) if len(c) > 1 else None
+            gen += time.perf_counter() - t0
+            s_runs, r_runs = [], []
+            for _ in range(repeat if len(chunks) == 1 else 1):
+                t0 = time.perf_counter()
+                b = BatchEpisodes(sc, tracks if tracks is not None else [sc.obstacles(c[0])],
+                                  list(c))
+                t1 = time.perf_counter()
+                run_batch(b, p)
+                t2 = time.perf_counter()
+                s_runs.append(t1 - t0)
+                r_runs.append(t2 - t1)
+            setup.append(statistics.median(s_runs))
+            run.append(statistics.median(r_runs))
+            best.append(min(r_runs))
+            work += int((b.steps * n_obs).sum())
+            del b, tracks
+    finally:
+        kernel.set_threads(None)
+    return {"setup_s": sum(setup), "run_s": sum(run), "obstacle_steps": work,
+            "generate_s": gen, "ns_run": sum(run) / max(work, 1) * 1e9,
+            "ns_best": sum(best) / max(work, 1) * 1e9,
+            "ns_total": (sum(setup) + sum(run)) / max(work, 1) * 1e9}
+
+
+def throughput(quick: bool, out: Path) -> dict[str, Any]:
+    engine_run(3, 20, repeat=1)  # compile / load the kernels
+    engine_run(3, 20, threads=2, repeat=1)
+    E = 2_000 if quick else 10_000
+    head = engine_run(10, E, repeat=7)
+    record("b.throughput.numba.1thread", head["ns_run"], "ns/obstacle-step", "<= 25",
+           head["ns_run"] <= 25,
+           f"{E} episodes x 10 obstacles (crossing scenario, paper planner), "
+           f"{head['obstacle_steps']:,} obstacle-steps; {head['ns_total']:.1f} incl. the "
+           f"episodes' setup; best of 7 {head['ns_best']:.1f}")
+    head2 = engine_run(10, E, threads=2, repeat=7)
+    record("b.throughput.numba.2threads", head2["ns_run"], "ns/obstacle-step", "<= 25",
+           head2["ns_run"] <= 25, f"{head2['ns_total']:.1f} incl. setup; best of 7 "
+           f"{head2['ns_best']:.1f} (the second core is shared with whatever else runs)")
+    with kernel.use_backend("numpy"):
+        npy = engine_run(10, 500 if quick else 2_000, repeat=1)
+    record("b.throughput.numpy", npy["ns_run"], "ns/obstacle-step",
+           note="the numpy path, lockstep (2,000 episodes x 10)")
+    record("b.generate_tracks", head["generate_s"] / E * 1e6, "us/episode",
+           note="crossing scenario, 10 obstacles x 100 steps (not in the throughput)")
+    scaling: dict[str, Any] = {"episodes": {}, "obstacles": {}}
+    for n_ep in ([1, 10, 100, 1_000, 10_000] if quick else [1, 10, 100, 1_000, 10_000, 100_000]):
+        r = head if n_ep == E else engine_run(10, n_ep, repeat=3 if n_ep <= 10_000 else 1)
+        scaling["episodes"][n_ep] = r["ns_run"]
+    for n_obs in (1, 10, 100, 1000):
+        n_ep = int(min(10_000, max(100, 100_000 // n_obs)))
+        if quick:
+            n_ep //= 5
+        r = head if (n_obs == 10 and n_ep == E) else engine_run(n_obs, n_ep)
+        scaling["obstacles"][n_obs] = r["ns_run"]
+    _plot_scaling(scaling, out / "scaling.png")
+    return scaling
+
+
+def _plot_scaling(scaling: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for ax, key, label in ((axes[0], "episodes", "episodes (10 obstacles)"),
+                           (axes[1], "obstacles", "obstacles per episode")):
+        xs = sorted(scaling[key])
+        ax.loglog(xs, [scaling[key][k] for k in xs], "o-", color="C0")
+        ax.axhline(25, color="C3", ls="--", lw=1, label="target 25 ns")
+        ax.set_xlabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("ns per obstacle-step (1 thread)")
+    axes[0].legend()
+    fig.suptitle("probavoid batch engine, paper planner, crossing scenario")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# --- (c) suites --------------------------------------------------------------------------------
+
+
+def suites(quick: bool) -> None:
+    seeds = 200 if quick else 1000
+    specs = [s for p in pa.PATTERNS[:4] for s in suite_episodes("paper", seeds, 0, p)]
+    run_bench(specs[:8], ["paper"])  # warm
+    for planner in ("straight", "apf", "paper"):
+        t0 = time.perf_counter()
+        df = run_bench(specs, [planner])
+        t = time.perf_counter() - t0
+        target = "<= 5 s" if planner == "paper" else None
+        record(f"c.paper_suite.{planner}", t, "s", target, t <= 5 if target else None,
+               f"4 patterns x {seeds} seeds = {len(df)} episodes, tracks included")
+    n = 100 if quick else 500
+    crowd = suite_episodes("crowd", n)
     t0 = time.perf_counter()
-    for pattern in pa.PATTERNS[:4]:
-        sc = pa.paper_scenario(pattern)
-        for s in range(seeds):
-            pa.simulate(sc, planner, seed=s)
-    return time.perf_counter() - t0
+    for s in crowd:
+        s.scenario.obstacles(s.seed)
+    record("c.crowd_tracks", time.perf_counter() - t0, "s",
+           note=f"{n} episodes of 5 ORCA humans (pyrvo), 100 steps")
+    for planner in ("paper", "orca"):
+        t0 = time.perf_counter()
+        run_bench(crowd, [planner])
+        t = time.perf_counter() - t0
+        record(f"c.crowd_suite.{planner}", t, "s", "<= 60 s", t <= 60,
+               f"{n} episodes, ORCA humans included")
+
+
+# --- (d) peers ---------------------------------------------------------------------------------
+
+
+def _check_pyref() -> float:
+    rng = np.random.default_rng(5)
+    planner = pa.make_planner("paper")
+    worst = 0.0
+    for _ in range(200):
+        hist = crowd_histories(rng, 5, 8)
+        x = rng.uniform(-2, 2, 2)
+        want = planner.plan(x, np.array([10.0, 10.0]), hist)
+        got, _ = pyref.step((x[0], x[1]), (10.0, 10.0), [list(map(tuple, h)) for h in hist],
+                            [tuple(h[-1]) for h in hist])
+        worst = max(worst, float(np.max(np.abs(np.array(got) - want))))
+    return worst
+
+
+def _orca(n: int, steps: int) -> tuple[float, float]:
+    """Seconds per agent-step of pyrvo ORCA: the full Python-driven step (preferred
+    velocities set, do_step, velocities read) and do_step alone."""
+    import pyrvo
+
+    from probavoid.scenarios.crowd import ORCA_PARAMS
+
+    nd, mn, th, tho = ORCA_PARAMS
+    sim = pyrvo.RVOSimulator(0.25, nd, mn, th, tho, 0.31, 1.0)
+    ang = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    radius = max(4.0, 0.8 * n / (2 * np.pi))
+    start = radius * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    for p in start:
+        sim.add_agent((float(p[0]), float(p[1])), nd, mn, th, tho, 0.31, 1.0)
+    goal = -start
+    full = do = 0.0
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        for i in range(n):
+            pos = sim.get_agent_position(i)
+            d = goal[i] - (pos.x, pos.y)
+            d = d / max(1.0, float(np.hypot(*d)))
+            sim.set_agent_pref_velocity(i, (float(d[0]), float(d[1])))
+        t1 = time.perf_counter()
+        sim.do_step()
+        t2 = time.perf_counter()
+        for i in range(n):
+            sim.get_agent_velocity(i)
+        t3 = time.perf_counter()
+        full += t3 - t0
+        do += t2 - t1
+    return full / (steps * n), do / (steps * n)
+
+
+def _social_force(n: int, steps: int) -> float:
+    from probavoid.planners.peers import import_pysocialforce
+
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        psf = import_pysocialforce()
+        ang = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        radius = max(4.0, 0.8 * n / (2 * np.pi))
+        pos = radius * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        state = np.concatenate([pos, -0.5 * pos / radius, -pos], axis=1)
+        with np.errstate(all="ignore"):
+            sim = psf.Simulator(state)
+            sim.step()  # warm (numba inside pysocialforce)
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                sim.step()
+            return (time.perf_counter() - t0) / (steps * n)
+
+
+def _pyref_time(n: int, rng: np.random.Generator) -> float:
+    hist = crowd_histories(rng, n, 20)
+    hl = [list(map(tuple, h)) for h in hist]
+    nxt = [tuple(h[-1] + 0.1) for h in hist]
+    return median_time(lambda: pyref.step((0.0, 0.0), (10.0, 10.0), hl, nxt), repeat=5) / n
+
+
+def peers(quick: bool) -> None:
+    worst = _check_pyref()
+    rng = np.random.default_rng(1)
+    ours = RESULTS["b.throughput.numba.1thread"]["value"]
+    ours2 = RESULTS["b.throughput.numba.2threads"]["value"]
+    for n in (10, 100):
+        py = _pyref_time(n, rng)
+        record(f"d.pure_python.N={n}", py * 1e9, "ns/obstacle-step",
+               note=f"benchmarks/pyref.py, agrees with plan() to {worst:.1e} m")
+        full, do = _orca(n, 50 if quick else 200)
+        record(f"d.orca.full.N={n}", full * 1e9, "ns/agent-step",
+               note="pyrvo: preferred velocities set from Python, do_step, velocities read")
+        record(f"d.orca.do_step.N={n}", do * 1e9, "ns/agent-step", note="pyrvo do_step alone")
+        sf = _social_force(n, 10 if quick else 30)
+        record(f"d.social_force.N={n}", sf * 1e9, "ns/agent-step", note="pysocialforce step")
+        if n == 10:
+            record("d.ratio.orca_full_vs_ours", full * 1e9 / ours, "x", "~50x",
+                   full * 1e9 / ours >= 50, "ORCA full agent-step / our obstacle-step (1 thread)")
+            record("d.ratio.orca_do_step_vs_ours", do * 1e9 / ours, "x", "~50x",
+                   do * 1e9 / ours >= 50, "ORCA do_step agent-step / our obstacle-step (1 thread)")
+            record("d.ratio.orca_do_step_vs_ours_2threads", do * 1e9 / ours2, "x")
+            record("d.ratio.pure_python_vs_ours", py * 1e9 / ours, "x")
+            record("d.ratio.social_force_vs_ours", sf * 1e9 / ours, "x")
+
+
+# --- (e) memory and the chunked study --------------------------------------------------------
+
+
+@contextlib.contextmanager
+def rss_peak() -> Iterator[dict[str, float]]:
+    """Peak resident memory above the start, sampled every 20 ms (MB)."""
+    import psutil
+
+    proc = psutil.Process()
+    base = proc.memory_info().rss
+    out = {"peak_mb": 0.0}
+    stop = threading.Event()
+
+    def sample() -> None:
+        while not stop.is_set():
+            out["peak_mb"] = max(out["peak_mb"], (proc.memory_info().rss - base) / 2**20)
+            time.sleep(0.02)
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    try:
+        yield out
+    finally:
+        stop.set()
+        th.join()
+
+
+def memory(quick: bool, full_study: bool) -> None:
+    E = 2_000 if quick else 10_000
+    sc = crossing_scenario(10)
+    tracemalloc.start()
+    tracks = sc.obstacles.batch(range(E))
+    b = BatchEpisodes(sc, tracks, list(range(E)))
+    run_batch(b, pa.make_planner("paper"))
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del b, tracks
+    record("e.peak_memory.throughput", peak / 2**20, "MB",
+           note=f"tracemalloc peak of (b): {E} x 10 tracks generated, padded, run")
+    n = 1_000_000 if full_study else (20_000 if quick else 100_000)
+    chunk = 10_000
+    with Progress(TextColumn("[bold]study"), BarColumn(), TextColumn("{task.completed:,}/"
+                  "{task.total:,} episodes"), TimeRemainingColumn(), console=console,
+                  transient=True) as progress, rss_peak() as mem:
+        task = progress.add_task("study", total=n)
+        t0 = time.perf_counter()
+        summary = run_study(sc, "paper", range(n), chunk=chunk,
+                            on_chunk=lambda done, total: progress.update(task, completed=done))
+        wall = time.perf_counter() - t0
+    s = summary.as_dict()
+    record("e.study.wall", wall, "s", "bounded memory", None,
+           f"{n:,} episodes x 10 obstacles in chunks of {chunk:,} "
+           f"({'full' if full_study else 'reduced; --full-study for 1,000,000'}); "
+           f"success {s['success_rate']:.3f}, collision {s['collision_rate']:.3f}")
+    record("e.study.episodes_per_s", n / wall, "episodes/s",
+           note="incl. generating the obstacle motion")
+    record("e.study.peak_rss", mem["peak_mb"], "MB", None, None,
+           f"peak resident memory above the start; one chunk of {chunk:,} episodes")
+    RESULTS["e.study.summary"] = {"value": s, "unit": "", "target": None, "ok": None,
+                                  "note": ""}
+
+
+# --- dask, import, compilation --------------------------------------------------------------------
+
+
+def sweep_speedup(quick: bool) -> None:
+    from probavoid.sweep import run_sweep
+
+    grid = {"c2": [0.0035, 0.01], "k": [1.0, 2.0]}
+    n = 60 if quick else 250
+    times = {}
+    for w in (1, 2):
+        t0 = time.perf_counter()
+        run_sweep("crowd", "paper", grid, episodes=n, workers=w, chunk=25)
+        times[w] = time.perf_counter() - t0
+    record("f.sweep.1worker", times[1], "s",
+           note=f"crowd suite, paper, 4 grid points x {n} episodes, cluster start included")
+    record("f.sweep.2workers", times[2], "s")
+    record("f.sweep.speedup", times[1] / times[2], "x", note="2 workers over 1")
+
+
+def _python(code: str, env: dict[str, str] | None = None) -> str:
+    return subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                          text=True, env={**os.environ, **(env or {})}, cwd=ROOT).stdout
+
+
+def startup() -> None:
+    best = math.inf
+    for _ in range(3):
+        err = subprocess.run([sys.executable, "-X", "importtime", "-c", "import probavoid"],
+                             check=True, capture_output=True, text=True).stderr
+        last = [ln for ln in err.splitlines() if re.search(r"\|\s+probavoid$", ln)][-1]
+        best = min(best, int(last.split("|")[1]) / 1e6)
+    record("g.import", best, "s", "<= 0.5 s", best <= 0.5, "python -X importtime, best of 3")
+    code = (
+        "import time, numpy as np, probavoid as pa\n"
+        "t = time.perf_counter()\n"
+        "pa.make_planner('paper').plan(np.zeros(2), np.ones(2), np.zeros((3, 6, 2)))\n"
+        "pa.simulate_batch(pa.paper_scenario('random'), 'paper', [0, 1])\n"
+        "print(time.perf_counter() - t)\n"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        cold = float(_python(code, env))
+        warm = float(_python(code, env))
+    record("g.first_call.compile", cold, "s", note="fresh numba cache: compiles the kernels")
+    record("g.first_call.cached", warm, "s", note="next process: loads them from the cache")
+
+
+# --- report ---------------------------------------------------------------------------------------
+
+
+def print_table(report: dict[str, Any]) -> None:
+    m = report["machine"]
+    table = Table(title=f"probavoid benchmarks — {m['cpus']} cores, {m['cpu']}, medians")
+    for col in ("measurement", "value", "unit", "target", ""):
+        table.add_column(col, justify="right" if col == "value" else "left")
+    for key, r in report["results"].items():
+        if isinstance(r["value"], dict):
+            continue
+        mark = "" if r["ok"] is None else ("[green]ok[/]" if r["ok"] else "[red]missed[/]")
+        table.add_row(key, f"{r['value']:,.2f}", r["unit"], r["target"] or "", mark)
+    console.print(table)
+    for key, r in report["results"].items():
+        if r.get("note") and not isinstance(r["value"], dict):
+            console.print(f"  [dim]{key}: {r['note']}[/]")
+
+
+def readme_block(report: dict[str, Any]) -> str:
+    """The README's performance section, from a bench JSON."""
+    m, r = report["machine"], report["results"]
+
+    def v(key: str, fmt: str = ".1f") -> str:
+        return format(r[key]["value"], fmt) if key in r else "–"
+
+    def ok(key: str) -> str:
+        if key not in r or r[key]["ok"] is None:
+            return ""
+        return "met" if r[key]["ok"] else "**missed**"
+
+    load = ", ".join(f"{x:.1f}" for x in m["load_average_at_start"])
+    lines = [
+        f"Generated by `make bench` (`benchmarks/run.py`, then `make bench-readme`) on "
+        f"{m['cpus']} cores ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}, "
+        f"numba {m['numba']}; medians of repeated runs, wall clock; load average at the "
+        f"start {load}. Compiled kernel on one thread unless stated.",
+        "",
+        "| measurement | result | target |",
+        "| --- | ---: | --- |",
+        f"| (a) `plan()` latency, N = 1 / 10 / 100 / 1000 obstacles | "
+        f"{v('a.latency.numba.N=1', '.2f')} / {v('a.latency.numba.N=10', '.2f')} / "
+        f"{v('a.latency.numba.N=100', '.2f')} / {v('a.latency.numba.N=1000', '.0f')} µs | "
+        f"≤ 10 µs at 10 ({ok('a.latency.numba.N=10')}), ≤ 25 µs at 100 "
+        f"({ok('a.latency.numba.N=100')}) |",
+        f"| (a) the same on the numpy path | {v('a.latency.numpy.N=1', '.0f')} / "
+        f"{v('a.latency.numpy.N=10', '.0f')} / {v('a.latency.numpy.N=100', '.0f')} / "
+        f"{v('a.latency.numpy.N=1000', '.0f')} µs | |",
+        f"| (b) batch, 10,000 episodes × 10 obstacles, 1 thread | "
+        f"{v('b.throughput.numba.1thread')} ns / obstacle-step | ≤ 25 "
+        f"({ok('b.throughput.numba.1thread')}) |",
+        f"| (b) the same on 2 threads | {v('b.throughput.numba.2threads')} ns | ≤ 25 "
+        f"({ok('b.throughput.numba.2threads')}) |",
+        f"| (b) the same on the numpy path | {v('b.throughput.numpy', '.0f')} ns | |",
+        f"| (c) paper suite, 4 patterns × 1000 seeds, `paper` | "
+        f"{v('c.paper_suite.paper', '.2f')} s | ≤ 5 s ({ok('c.paper_suite.paper')}) |",
+        f"| (c) crowd suite, 500 episodes, ORCA humans included, `paper` / `orca` robot | "
+        f"{v('c.crowd_suite.paper')} / {v('c.crowd_suite.orca')} s | ≤ 60 s "
+        f"({ok('c.crowd_suite.paper')}) |",
+        f"| (d) pure-Python step, N = 10 | {v('d.pure_python.N=10', ',.0f')} ns / "
+        f"obstacle-step | |",
+        f"| (d) pyrvo ORCA, 10 agents: full step / `do_step` alone | "
+        f"{v('d.orca.full.N=10', ',.0f')} / {v('d.orca.do_step.N=10', ',.0f')} ns / "
+        f"agent-step | |",
+        f"| (d) pysocialforce, 10 / 100 agents | {v('d.social_force.N=10', ',.0f')} / "
+        f"{v('d.social_force.N=100', ',.0f')} ns / agent-step | |",
+        f"| (d) ratios to our obstacle-step: ORCA full / ORCA `do_step` / pure Python / "
+        f"social force | {v('d.ratio.orca_full_vs_ours', '.0f')}× / "
+        f"{v('d.ratio.orca_do_step_vs_ours', '.0f')}× / "
+        f"{v('d.ratio.pure_python_vs_ours', '.0f')}× / "
+        f"{v('d.ratio.social_force_vs_ours', '.0f')}× | ~50× vs ORCA "
+        f"({ok('d.ratio.orca_do_step_vs_ours')}) |",
+        f"| (e) peak memory of (b) | {v('e.peak_memory.throughput', '.0f')} MB | |",
+        f"| (e) study in chunks of 10,000 | {v('e.study.wall')} s, "
+        f"{v('e.study.episodes_per_s', ',.0f')} episodes/s, peak "
+        f"{v('e.study.peak_rss', '.0f')} MB | bounded |",
+        f"| dask sweep, 2 workers over 1 | {v('f.sweep.speedup', '.2f')}× "
+        f"({v('f.sweep.1worker')} s → {v('f.sweep.2workers')} s) | |",
+        f"| import of `probavoid` | {v('g.import', '.3f')} s | ≤ 0.5 s ({ok('g.import')}) |",
+        f"| first call: compiling / from the cache | {v('g.first_call.compile')} / "
+        f"{v('g.first_call.cached', '.2f')} s | once |",
+        "",
+        "Notes (from the same run):",
+        "",
+    ]
+    for key, res in r.items():
+        if res.get("note") and not isinstance(res["value"], dict):
+            lines.append(f"- `{key}`: {res['note']}")
+    lines += ["", "![Scaling of the batch engine](docs/figures/bench_scaling.png)"]
+    return "\n".join(lines)
+
+
+def write_readme(report: dict[str, Any], readme: Path) -> None:
+    text = readme.read_text()
+    pattern = re.compile(r"(<!-- perf-results:start -->\n).*?(<!-- perf-results:end -->)", re.S)
+    if not pattern.search(text):
+        raise SystemExit(f"{readme}: markers <!-- perf-results:start/end --> not found")
+    body = readme_block(report)
+    readme.write_text(pattern.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text))
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", type=Path, default=Path("out/bench"))
-    ap.add_argument("--seeds", type=int, default=100)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "bench")
+    ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke test)")
+    ap.add_argument("--full-study", action="store_true",
+                    help="the study at 1,000,000 episodes (default 100,000)")
+    ap.add_argument("--skip-sweep", action="store_true", help="no dask sweep")
+    ap.add_argument("--from-json", type=Path, help="report an earlier run's JSON")
+    ap.add_argument("--readme", type=Path, help="fill this README's perf-results block")
     args = ap.parse_args()
-    rng = np.random.default_rng(0)
-    rows = {}
-    for n in (1, 10, 100, 1000):
-        rows[f"paper plan() latency, N={n} [us]"] = planning_latency(n, rng) * 1e6
-    rows[f"paper suite 4 patterns x {args.seeds} seeds [s]"] = suite_wall_time("paper", args.seeds)
-    machine = {
-        "cpus": os.cpu_count(),
-        "python": platform.python_version(),
-        "machine": platform.machine(),
-        "numpy": np.__version__,
-    }
-    table = Table(title=f"probavoid benchmarks ({machine['cpus']} cores, medians)")
-    table.add_column("measurement")
-    table.add_column("value", justify="right")
-    for k, v in rows.items():
-        table.add_row(k, f"{v:.2f}")
-    Console().print(table)
-    args.out.mkdir(parents=True, exist_ok=True)
-    report = {"machine": machine, "results": rows}
-    (args.out / "bench.json").write_text(json.dumps(report, indent=2))
+    if args.from_json:
+        report = json.loads(args.from_json.read_text())
+    else:
+        report = {"machine": machine(), "results": RESULTS}
+        t0 = time.perf_counter()
+        steps: list[tuple[str, Callable[[], object]]] = [
+            ("import and compilation", startup),
+            ("(a) latency", lambda: latency(args.quick)),
+            ("(b) throughput and scaling", lambda: report.__setitem__(
+                "scaling", throughput(args.quick, args.out))),
+            ("(c) suites", lambda: suites(args.quick)),
+            ("(d) peers", lambda: peers(args.quick)),
+            ("(e) memory and study", lambda: memory(args.quick, args.full_study)),
+        ]
+        if not args.skip_sweep:
+            steps.append(("dask sweep", lambda: sweep_speedup(args.quick)))
+        for name, fn in steps:
+            console.print(f"[bold]{name}[/] …")
+            fn()
+        report["wall_s"] = time.perf_counter() - t0
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "bench.json").write_text(json.dumps(report, indent=2, default=float))
+        console.print(f"wrote {args.out / 'bench.json'} and {args.out / 'scaling.png'} "
+                      f"({report['wall_s']:.0f} s)")
+    print_table(report)
+    if args.readme:
+        png = (args.from_json.parent if args.from_json else args.out) / "scaling.png"
+        if png.exists():
+            dest = ROOT / "docs" / "figures" / "bench_scaling.png"
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            dest.write_bytes(png.read_bytes())
+        write_readme(report, args.readme)
+        console.print(f"updated {args.readme}")
 
 
 if __name__ == "__main__":

@@ -461,14 +461,20 @@ def _episode(
     best_d: np.ndarray, best_at: np.ndarray, reached: np.ndarray, stuck: np.ndarray,
     vmax: np.ndarray,
 ) -> None:
-    """Episode ``e`` from its start to its end (the lockstep loop's rules); ``vmax (E, N)``
-    zero at the start (see :func:`_plan_one`)."""
+    """Episode ``e`` from its start to its end (the lockstep loop's rules).
+
+    ``runs (E, 1, N)`` and ``vmax (E, N)`` are scratch, zero at the start: the obstacles'
+    run lengths (capped at ``H``, all the planner reads) and longest movements so far,
+    kept up to date step by step instead of precomputed for every sample.
+    """
     while not (
         reached[e] or (first_coll[e] >= 0 and stop[e]) or stuck[e] or steps[e] >= max_steps[e]
     ):
         t = steps[e]
+        for j in range(pos.shape[2]):
+            runs[e, 0, j] = min(runs[e, 0, j] + 1, H) if present[e, t, j] else 0
         nx, ny = _plan_one(
-            mode, P, pos, runs, e, t, t, H, x[e, 0], x[e, 1], goal[e, 0], goal[e, 1], reach[e],
+            mode, P, pos, runs, e, t, 0, H, x[e, 0], x[e, 1], goal[e, 0], goal[e, 1], reach[e],
             vmax, True,
         )
         _advance_one(

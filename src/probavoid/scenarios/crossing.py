@@ -86,20 +86,28 @@ class CrossingObstacles:
         return ObstacleTracks(positions, np.ones(positions.shape[:2], bool), np.full(n, RADIUS))
 
     def batch(self, seeds: Sequence[int]) -> BatchTracks:
-        """The tracks of many seeds, ``(E, steps + 1, N)``, equal to one seed at a time."""
+        """The tracks of many seeds, ``(E, steps + 1, N)``, equal to one seed at a time
+        (computed in blocks of episodes, so the temporaries stay small)."""
         E, n = len(seeds), self.n_obstacles
-        speed = np.empty((E, self.steps, n))
-        offset = np.empty((E, self.steps, n))
-        for e, seed in enumerate(seeds):
-            speed[e], offset[e] = self._draws(int(seed))
         start, _ = crossing_starts(n)
         positions = np.empty((E, self.steps + 1, n, 2))
         positions[:, 0] = start
-        np.cumsum(self._moves(speed, offset), axis=1, out=positions[:, 1:])
-        positions[:, 1:] += start
+        for lo in range(0, E, _BLOCK):
+            block = range(lo, min(lo + _BLOCK, E))
+            speed = np.empty((len(block), self.steps, n))
+            offset = np.empty((len(block), self.steps, n))
+            for i, e in enumerate(block):
+                speed[i], offset[i] = self._draws(int(seeds[e]))
+            path = positions[lo : lo + len(block), 1:]
+            np.cumsum(self._moves(speed, offset), axis=1, out=path)
+            path += start
         return BatchTracks(
             positions, np.ones(positions.shape[:3], bool), np.full((E, n), RADIUS)
         )
+
+
+#: Episodes per block of :meth:`CrossingObstacles.batch`.
+_BLOCK = 1024
 
 
 def crossing_scenario(n_obstacles: int = 10, max_steps: int = MAX_STEPS) -> Scenario:

@@ -222,18 +222,26 @@ class BatchEpisodes:
             present[np.arange(S + 1)[None, :] > self.max_steps[:, None]] = False
         self.positions = np.ascontiguousarray(positions)
         self.present = np.ascontiguousarray(present)
-        self.runs = _run_lengths(self.present, MAX_HISTORY)
-        self.radii = np.array([s.robot_radius for s in sc])[:, None] + radius  # (E, N)
+        self._runs: NDArray[np.int16] | None = None
+        one = all(s is sc[0] for s in sc)
 
         def per(name: str, dtype: type = np.float64) -> NDArray[Any]:
+            if one:  # one scenario for every episode: no list of E values
+                return np.full(E, getattr(sc[0], name), dtype=dtype)
             return np.array([getattr(s, name) for s in sc], dtype=dtype)
 
-        self.start = np.array([s.start for s in sc], dtype=np.float64).reshape(E, 2)
-        self.goal = np.array([s.goal for s in sc], dtype=np.float64).reshape(E, 2)
+        def point(name: str) -> FloatArray:
+            if one:
+                return np.tile(np.asarray(getattr(sc[0], name), dtype=np.float64), (E, 1))
+            return np.array([getattr(s, name) for s in sc], dtype=np.float64).reshape(E, 2)
+
+        self.radii = per("robot_radius")[:, None] + radius  # (E, N)
+        self.start = point("start")
+        self.goal = point("goal")
         self.speed = per("robot_speed")
         self.tol = per("goal_tolerance")
         self.progress = per("stuck_progress")
-        self.stuck_steps = np.array([s.stuck_steps for s in sc], dtype=np.int64)
+        self.stuck_steps = per("stuck_steps", np.int64)
         self.discomfort = per("discomfort_dist")
         self.stop_on_collision = per("stop_on_collision", bool)
 
@@ -262,6 +270,14 @@ class BatchEpisodes:
     @property
     def n_episodes(self) -> int:
         return len(self.seeds)
+
+    @property
+    def runs(self) -> NDArray[np.int16]:
+        """(E, S+1, N) run lengths of the obstacles' presence, capped at
+        :data:`MAX_HISTORY` (computed on first use: the compiled engine keeps its own)."""
+        if self._runs is None:
+            self._runs = _run_lengths(self.present, MAX_HISTORY)
+        return self._runs
 
     @property
     def done(self) -> NDArray[np.bool_]:
@@ -345,9 +361,10 @@ class BatchEpisodes:
             raise RuntimeError("run_compiled: the episodes must start from their first step")
         jit = kernel.jit()
         run = jit.run_episodes_parallel if kernel.threads() > 1 else jit.run_episodes
+        scratch = np.zeros((self.n_episodes, 1, self.positions.shape[2]), dtype=np.int16)
         run(
             idx, spec.code, spec.params, min(spec.positions, MAX_HISTORY), self.positions,
-            self.runs, self.present, self.radii, np.ascontiguousarray(reach), self.max_steps,
+            scratch, self.present, self.radii, np.ascontiguousarray(reach), self.max_steps,
             self.stop_on_collision, self.steps, self.x, self.goal, self.tol, self.progress,
             self.stuck_steps, self.robot, self.clear, self.min_distance, self.min_clearance,
             self.first_collision, self.best_goal_dist, self.best_at, self.reached, self.stuck,

@@ -88,7 +88,7 @@ class BatchTracks:
                               (pos.shape[0], pos.shape[2]))
         if np.any(~np.isfinite(rad)) or np.any(rad < 0):
             raise ValueError("radius: must be finite and >= 0")
-        if not np.all(np.isfinite(pos[pres])):
+        if np.any(pres & ~np.isfinite(pos).all(axis=-1)):  # no copy of the positions
             raise ValueError("positions: NaN or infinite value where an obstacle is present")
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "present", pres)
