@@ -186,3 +186,25 @@ def test_backend_choice_by_name_and_environment(monkeypatch):
         kernel.backend()
     with pytest.raises(ValueError, match="backend"):
         kernel.set_backend("fortran")
+
+
+@pytest.mark.parametrize("repulsion", ["paper", "gradient"])
+def test_potential_field_compiled_and_numpy_agree_on_batches_masks_and_lists(repulsion):
+    rng = np.random.default_rng(11)
+    field = PotentialField(c2=0.05, p0=2.0, repulsion=repulsion, d_min=1e-4)
+    for kind in ("walk", "uniform", "collinear", "static"):
+        hist = _histories(rng, 30, 4, 6, kind)
+        regions = pa.predict_region(hist, k=1.5)
+        x = _robots(rng, hist)
+        goal = rng.uniform(-10, 10, (30, 2))
+        mask = rng.random((30, 4)) > 0.2
+        listed = [pa.predict_region(hist[0, j], k=float(j)) for j in range(4)]
+        cases = [(x, goal, regions, mask), (x[0], goal[0], regions[0], None),
+                 (x[0], goal[0], listed, None), (x[:1], goal, regions, mask)]
+        for args in cases:
+            with kernel.use_backend("numba"):
+                f_a, s_a = field.force(*args), field.step(*args[:3], dt=0.7, mask=args[3])
+            with kernel.use_backend("numpy"):
+                f_b, s_b = field.force(*args), field.step(*args[:3], dt=0.7, mask=args[3])
+            np.testing.assert_allclose(f_a, f_b, rtol=1e-15, atol=1e-300)
+            np.testing.assert_allclose(s_a, s_b, rtol=0, atol=TOL)

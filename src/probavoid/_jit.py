@@ -522,3 +522,49 @@ def run_episodes_parallel(
             goal, tol, progress, stuck_steps, robot, clear, min_dist, min_clear, first_coll,
             best_d, best_at, reached, stuck, vmax,
         )
+
+
+@_kernel()
+def field_force(
+    x: np.ndarray, goal: np.ndarray, mean: np.ndarray, cov: np.ndarray, vel: np.ndarray,
+    mask: np.ndarray, k: float, P: np.ndarray, out: np.ndarray,
+) -> None:
+    """PotentialField.force, eq (17)–(19), for robots ``x, goal (B, 2)`` and given regions
+    ``mean (B, N, 2)``, ``cov (B, N, 2, 2)``, ``vel (B, N, 2)``, ``mask (B, N)``; writes
+    ``out (B, 2)``."""
+    c1, c2, p0, d_min = P[C1], P[C2], P[P0], P[D_MIN]
+    gradient = P[GRADIENT] > 0
+    for i in range(x.shape[0]):
+        xx = x[i, 0]
+        xy = x[i, 1]
+        gx = goal[i, 0]
+        gy = goal[i, 1]
+        sx = 0.0
+        sy = 0.0
+        for j in range(mean.shape[1]):
+            if not mask[i, j]:
+                continue
+            mux = mean[i, j, 0]
+            muy = mean[i, j, 1]
+            a = cov[i, j, 0, 0]
+            b = cov[i, j, 0, 1]
+            d = cov[i, j, 1, 1]
+            if far(xx, xy, mux, muy, a, d, k, p0):
+                continue
+            fx, fy = repel(xx, xy, gx, gy, mux, muy, a, b, d, vel[i, j, 0], vel[i, j, 1], k,
+                           c2, p0, d_min, gradient)
+            sx += fx
+            sy += fy
+        out[i, 0] = -c1 * (xx - gx) + sx
+        out[i, 1] = -c1 * (xy - gy) + sy
+
+
+@_kernel()
+def step_rows(
+    x: np.ndarray, goal: np.ndarray, force: np.ndarray, reach: np.ndarray, out: np.ndarray
+) -> None:
+    """field._step, eq (20)–(21), row by row: ``(B, 2)`` arrays, ``reach (B,)``."""
+    for i in range(x.shape[0]):
+        out[i, 0], out[i, 1] = _step(
+            x[i, 0], x[i, 1], goal[i, 0], goal[i, 1], force[i, 0], force[i, 1], reach[i]
+        )

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from probavoid._backend import backend, jit
 from probavoid._checks import as_points, positive
 from probavoid.region import PredictionRegion, _nearest_point
 
@@ -248,11 +249,37 @@ class PotentialField:
         self, xq: FloatArray, g: FloatArray, regions: PredictionRegion | None,
         mask: ArrayLike | None,
     ) -> FloatArray:
-        """:meth:`force` on validated arguments."""
+        """:meth:`force` on validated arguments (compiled when the backend is numba: the
+        same numbers, :mod:`probavoid._jit`)."""
+        if regions is not None and regions.mean.shape[-2] > 0 and backend() == "numba":
+            return self._force_compiled(xq, g, regions, mask)
         f = -self.c1 * (xq - g)  # eq (17)
         if regions is not None and regions.mean.shape[-2] > 0:
             f = f + self._repulsions(xq, g, regions, mask).sum(axis=-2)  # eq (19)
         return f
+
+    def _force_compiled(
+        self, xq: FloatArray, g: FloatArray, regions: PredictionRegion, mask: ArrayLike | None
+    ) -> FloatArray:
+        n = regions.mean.shape[-2]
+        batch = np.broadcast_shapes(xq.shape[:-1], g.shape[:-1], regions.mean.shape[:-2])
+
+        def rows(a: ArrayLike, tail: tuple[int, ...], dtype: type = np.float64) -> NDArray[Any]:
+            arr: NDArray[Any] = np.asarray(a, dtype=dtype)
+            if arr.shape != batch + tail:
+                arr = np.broadcast_to(arr, batch + tail)
+            return np.ascontiguousarray(arr).reshape((-1,) + tail)
+
+        vel = np.zeros(2) if regions.velocity is None else regions.velocity
+        out = np.empty((int(np.prod(batch, dtype=np.int64)), 2))
+        params = np.array([self.c1, self.c2, self.p0, self.d_min,
+                           float(self.repulsion == "gradient"), 0.0, 0.0, 0.0])
+        jit().field_force(
+            rows(xq, (2,)), rows(g, (2,)), rows(regions.mean, (n, 2)),
+            rows(regions.cov, (n, 2, 2)), rows(vel, (n, 2)),
+            rows(True if mask is None else mask, (n,), bool), float(regions.k), params, out,
+        )
+        return out.reshape(batch + (2,))
 
     def step(
         self,
@@ -279,7 +306,21 @@ class PotentialField:
 
 def _step(xq: FloatArray, g: FloatArray, f: FloatArray, reach: ArrayLike) -> FloatArray:
     """Eq (20)-(21) on validated arrays: ``xq + reach F / |F|``, onto the goal within
-    ``reach`` (``(...)``, broadcast against the robots), staying where ``|F| = 0``."""
+    ``reach`` (``(...)``, broadcast against the robots), staying where ``|F| = 0``
+    (compiled when the backend is numba: the same numbers)."""
+    if backend() == "numba":
+        shape = np.broadcast_shapes(xq.shape, g.shape, f.shape)
+
+        def rows(a: ArrayLike, s: tuple[int, ...]) -> FloatArray:
+            arr = np.asarray(a, dtype=np.float64)
+            if arr.shape != s:
+                arr = np.broadcast_to(arr, s)
+            return np.ascontiguousarray(arr).reshape((-1,) + s[len(shape) - 1 :])
+
+        out = np.empty(shape)
+        jit().step_rows(rows(xq, shape), rows(g, shape), rows(f, shape),
+                        rows(reach, shape[:-1]), out.reshape(-1, 2))
+        return out
     r = np.asarray(reach, dtype=np.float64)[..., None]
     f0, norm = _unit(f)  # eq (20)
     nxt = np.where((norm > 0)[..., None], xq + r * f0, xq)  # eq (21)
