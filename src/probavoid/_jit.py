@@ -10,9 +10,12 @@ so the two paths agree to the last bit or so (``tests/test_kernel.py``). Only
 importing numba costs ~0.2 s, compiling ~10 s once (``cache=True`` keeps the machine code
 beside this file).
 
-What is not in the numpy path: an obstacle whose prediction region cannot reach within
-``p0`` of the robot (``|x - mu| - k sqrt(tr Σ) > p0``, with a margin far above rounding)
-is skipped before the ellipse solve; its repulsion is exactly zero either way.
+What is not in the numpy path: shortcuts that only skip exact zeros. An obstacle whose
+prediction region cannot come within ``p0`` of the robot has no repulsion; the kernel
+skips it, with margins far above rounding, (1) before its statistics, when it is farther
+than ``p0 + k sqrt(h) v_max`` from its predicted position (``v_max`` its longest movement
+so far), (2) before the eigen-decomposition, when farther than ``p0 + k sqrt(tr Σ)``,
+(3) before the ellipse solve, when outside the region's bounding box grown by ``p0``.
 """
 
 from __future__ import annotations
@@ -98,14 +101,27 @@ def nearest(
 ) -> tuple[float, float]:
     """region._nearest_point for one robot and one region (cov [[a, b], [b, d]])."""
     lam1, lam2, mx, my = principal(a, b, d)
-    e0 = k * math.sqrt(lam1)
-    e1 = k * math.sqrt(lam2)
-    if e0 <= POINT_AXIS:
-        return mux, muy
+    return nearest_on_axes(xx, xy, mux, muy, k * math.sqrt(lam1), k * math.sqrt(lam2), mx, my)
+
+
+@_kernel(inline="always")
+def _frame(
+    xx: float, xy: float, mux: float, muy: float, mx: float, my: float
+) -> tuple[float, float]:
+    """The robot in the region's principal frame (region._local_frame)."""
     relx = xx - mux
     rely = xy - muy
-    u = relx * mx + rely * my
-    w = -relx * my + rely * mx
+    return relx * mx + rely * my, -relx * my + rely * mx
+
+
+@_kernel()
+def nearest_on_axes(
+    xx: float, xy: float, mux: float, muy: float, e0: float, e1: float, mx: float, my: float
+) -> tuple[float, float]:
+    """:func:`nearest` given the semi-axes ``e0 >= e1`` and the major axis ``(mx, my)``."""
+    if e0 <= POINT_AXIS:
+        return mux, muy
+    u, w = _frame(xx, xy, mux, muy, mx, my)
     y0 = abs(u)
     y1 = abs(w)
     if e1 <= 0:  # a segment along the major axis
@@ -165,7 +181,16 @@ def repel(
     The directions the numpy path computes for every obstacle (from the centre, the
     fallback normal) are computed here only where they are used: the same results.
     """
-    xdx, xdy = nearest(xx, xy, mux, muy, a, b, d, k)
+    lam1, lam2, mx, my = principal(a, b, d)
+    e0 = k * math.sqrt(lam1)
+    e1 = k * math.sqrt(lam2)
+    # Outside the region's bounding box grown by p0: no point of it within p0 (exact zero).
+    u, w = _frame(xx, xy, mux, muy, mx, my)
+    margin = _SKIP_ABS * (abs(xx) + abs(xy) + abs(mux) + abs(muy))
+    if (abs(u) > (e0 + p0) * (1.0 + _SKIP_REL) + margin
+            or abs(w) > (e1 + p0) * (1.0 + _SKIP_REL) + margin):
+        return 0.0, 0.0
+    xdx, xdy = nearest_on_axes(xx, xy, mux, muy, e0, e1, mx, my)
     dirx, diry, dist = _unit(xx - xdx, xy - xdy)
     if not dist <= p0:
         return 0.0, 0.0
@@ -262,9 +287,9 @@ def _plan_one(
     which the last ``min(runs[e, tr, j], H)`` are the obstacle's observed history.
 
     With ``track`` (an episode stepped from its start), ``vmax[e, j]`` keeps the longest
-    movement of obstacle ``j`` so far: its region lies within ``(h + k sqrt(h)) vmax`` of
-    its current position (``|mu - r_i| = h |Δr_i|``, ``λ_max <= tr Σ <= h max |Δr|²``), so
-    an obstacle farther than ``p0`` beyond that is skipped before its statistics.
+    movement of obstacle ``j`` so far: its region lies within ``k sqrt(h) vmax`` of its
+    predicted position ``mu`` (``λ_max <= tr Σ <= h max |Δr|²``), so an obstacle farther
+    than ``p0`` beyond that is skipped before its statistics.
     """
     if mode == STRAIGHT:
         return _towards(xx, xy, gx, gy, reach)
@@ -272,7 +297,7 @@ def _plan_one(
     gradient = P[GRADIENT] > 0
     window, h = int(P[WINDOW]), P[HORIZON]
     k = P[K] if mode == PAPER else 0.0
-    spread = h + k * math.sqrt(h)
+    spread = k * math.sqrt(h)
     sx = 0.0
     sy = 0.0
     for j in range(pos.shape[2]):
@@ -282,11 +307,14 @@ def _plan_one(
         if track and mode == PAPER:
             lx = pos[e, t, j, 0]
             ly = pos[e, t, j, 1]
+            vx = vy = 0.0
             if n >= 2:
-                mx = lx - pos[e, t - 1, j, 0]
-                my = ly - pos[e, t - 1, j, 1]
-                vmax[e, j] = max(vmax[e, j], math.sqrt(mx * mx + my * my))
-            if far(xx, xy, lx, ly, 0.0, 0.0, 0.0, p0 + spread * vmax[e, j]):
+                vx = lx - pos[e, t - 1, j, 0]
+                vy = ly - pos[e, t - 1, j, 1]
+                vmax[e, j] = max(vmax[e, j], math.sqrt(vx * vx + vy * vy))
+            # mu = r_i + h (r_i - r_(i-1)) exactly as region_of; its ellipse within
+            # k sqrt(h) vmax of it.
+            if far(xx, xy, lx + h * vx, ly + h * vy, 0.0, 0.0, 0.0, p0 + spread * vmax[e, j]):
                 continue
         mux, muy, a, b, d, vx, vy = region_of(pos, e, t, j, n, mode, window, h)
         if far(xx, xy, mux, muy, a, d, k, p0):
