@@ -208,3 +208,11 @@ def test_potential_field_compiled_and_numpy_agree_on_batches_masks_and_lists(rep
                 f_b, s_b = field.force(*args), field.step(*args[:3], dt=0.7, mask=args[3])
             np.testing.assert_allclose(f_a, f_b, rtol=1e-15, atol=1e-300)
             np.testing.assert_allclose(s_a, s_b, rtol=0, atol=TOL)
+
+
+def test_importing_probavoid_does_not_import_numba():
+    import subprocess
+    import sys
+
+    code = "import sys, probavoid; assert 'numba' not in sys.modules, 'numba imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)

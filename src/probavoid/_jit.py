@@ -5,10 +5,10 @@ A line-by-line transcription, in scalar loops for numba, of the numpy path —
 ``region._nearest_point``, ``field._repulsions``, ``field._step``,
 :func:`probavoid.sim.collision.swept_min_distance` and the metrics of
 :class:`probavoid.sim.engine.EpisodeStepper` — with the same operations in the same order,
-so the two paths agree to the last bit or so (``tests/test_kernel.py``). Only
-:mod:`probavoid.kernel` and :mod:`probavoid.sim.batch` import this module, on first use:
-importing numba costs ~0.2 s, compiling ~10 s once (``cache=True`` keeps the machine code
-beside this file).
+so the two paths agree to the last bit or so (``tests/test_kernel.py``). It is imported
+on first use only (:func:`probavoid._backend.jit`): importing numba costs ~0.2 s,
+compiling a few seconds once (``cache=True`` keeps the machine code beside this file, or
+in ``$NUMBA_CACHE_DIR``).
 
 What is not in the numpy path: shortcuts that only skip exact zeros. An obstacle whose
 prediction region cannot come within ``p0`` of the robot has no repulsion; the kernel
