@@ -438,20 +438,38 @@ def memory(quick: bool, full_study: bool) -> None:
 # --- dask, import, compilation --------------------------------------------------------------------
 
 
+def _warm_worker() -> None:
+    pa.simulate(pa.paper_scenario("random"), "paper", seed=0)  # kernels loaded
+
+
 def sweep_speedup(quick: bool) -> None:
+    """The dask sweep on 1 and 2 local workers: wall time from a cold start (cluster and
+    kernels loaded inside), and on a started, warmed cluster (the steady state)."""
+    from dask.distributed import Client, LocalCluster
+
     from probavoid.sweep import run_sweep
 
     grid = {"c2": [0.0035, 0.01], "k": [1.0, 2.0]}
-    n = 60 if quick else 250
-    times = {}
+    n = 100 if quick else 500
+    cold, warm = {}, {}
     for w in (1, 2):
         t0 = time.perf_counter()
-        run_sweep("crowd", "paper", grid, episodes=n, workers=w, chunk=25)
-        times[w] = time.perf_counter() - t0
-    record("f.sweep.1worker", times[1], "s",
-           note=f"crowd suite, paper, 4 grid points x {n} episodes, cluster start included")
-    record("f.sweep.2workers", times[2], "s")
-    record("f.sweep.speedup", times[1] / times[2], "x", note="2 workers over 1")
+        run_sweep("crowd", "paper", grid, episodes=n, workers=w, chunk=50)
+        cold[w] = time.perf_counter() - t0
+        with LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            client.run(_warm_worker)
+            t0 = time.perf_counter()
+            run_sweep("crowd", "paper", grid, episodes=n, scheduler=cluster.scheduler_address,
+                      chunk=50)
+            warm[w] = time.perf_counter() - t0
+    note = f"crowd suite, paper planner, 4 grid points x {n} episodes, tasks of 50"
+    record("f.sweep.1worker", warm[1], "s", note=note + "; a started, warmed cluster")
+    record("f.sweep.2workers", warm[2], "s")
+    record("f.sweep.speedup", warm[1] / warm[2], "x", note="2 workers over 1, warmed cluster")
+    record("f.sweep.speedup_cold", cold[1] / cold[2], "x",
+           note=f"from a cold start (cluster start and kernel loading included): "
+                f"{cold[1]:.1f} s -> {cold[2]:.1f} s")
 
 
 def _python(code: str, env: dict[str, str] | None = None) -> str:
@@ -559,7 +577,8 @@ def readme_block(report: dict[str, Any]) -> str:
         f"{v('e.study.episodes_per_s', ',.0f')} episodes/s, peak "
         f"{v('e.study.peak_rss', '.0f')} MB | bounded |",
         f"| dask sweep, 2 workers over 1 | {v('f.sweep.speedup', '.2f')}× "
-        f"({v('f.sweep.1worker')} s → {v('f.sweep.2workers')} s) | |",
+        f"({v('f.sweep.1worker')} s → {v('f.sweep.2workers')} s; from a cold start "
+        f"{v('f.sweep.speedup_cold', '.2f')}×) | |",
         f"| import of `probavoid` | {v('g.import', '.3f')} s | ≤ 0.5 s ({ok('g.import')}) |",
         f"| first call: compiling / from the cache | {v('g.first_call.compile')} / "
         f"{v('g.first_call.cached', '.2f')} s | once |",

@@ -134,16 +134,18 @@ def test_a_stateful_planner_instance_is_copied_per_episode():
         _assert_same(r, pa.simulate(sc, "orca", seed=s, time_horizon=3.0))
 
 
-def test_the_step_at_a_time_engine_is_simulate():
+@pytest.mark.parametrize("backend", kernel.BACKENDS)
+def test_the_step_at_a_time_engine_is_simulate(backend):
     for sc in _mixed_scenarios()[:6]:
         planner = pa.make_planner("paper")
         tracks = sc.obstacles(3)
         ep = EpisodeStepper(sc, tracks, 3, planner.name)
         planner.reset(pa.sim.batch.episode_info(sc, tracks))
-        while not ep.done:
-            histories, _ = ep.observe()
-            ep.advance(planner.plan(ep.x, sc.goal, histories, sc.dt))
-        _assert_same(ep.result(), pa.simulate(sc, "paper", seed=3))
+        with kernel.use_backend(backend):
+            while not ep.done:
+                histories, _ = ep.observe()
+                ep.advance(planner.plan(ep.x, sc.goal, histories, sc.dt))
+            _assert_same(ep.result(), pa.simulate(sc, "paper", seed=3))
         with pytest.raises(RuntimeError, match="already over"):
             ep.advance(ep.x)
 
@@ -210,3 +212,11 @@ def test_the_compiled_engine_on_two_threads_gives_the_same_episodes():
             kernel.set_threads(None)
     for a, b in zip(one, two, strict=True):
         _assert_same(a, b)
+
+
+def test_a_study_with_a_planner_without_kernel_runs_one_instance_per_episode():
+    sc = pa.paper_scenario("random")
+    study = run_study(sc, "orca", range(5), chunk=2).as_dict()
+    want = summarize(run_bench(suite_episodes("paper", 5, 0, "random"), ["orca"]))["orca"]
+    for key, value in want.items():
+        assert study[key] == pytest.approx(value, rel=1e-12), key
