@@ -67,9 +67,14 @@ class CrossingObstacles:
     steps: int = MAX_STEPS
 
     def _moves(self, speed: FloatArray, offset: FloatArray) -> FloatArray:
+        """``(..., steps, N, 2)`` movements ``speed dt (cos, sin)(nominal + offset)``."""
         _, nominal = crossing_starts(self.n_obstacles)
-        heading = np.deg2rad(nominal + offset)
-        return (speed * DT)[..., None] * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+        heading = np.deg2rad(offset + nominal)
+        step = speed * DT
+        moves = np.empty(heading.shape + (2,))
+        moves[..., 0] = np.multiply(np.cos(heading), step, out=step.copy())
+        moves[..., 1] = np.multiply(np.sin(heading, out=heading), step, out=step)
+        return moves
 
     def _draws(self, seed: int) -> tuple[FloatArray, FloatArray]:
         shape = (self.steps, self.n_obstacles)
