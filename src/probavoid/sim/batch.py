@@ -457,7 +457,11 @@ def run_batch(batch: BatchEpisodes, planner: Planner | Sequence[Planner]) -> Bat
             )
             batch.advance(x_next)
         return batch
-    planners = [planner] * batch.n_episodes if isinstance(planner, Planner) else list(planner)
+    if isinstance(planner, Planner) and batch.n_episodes > 1:
+        raise ValueError(
+            f"planner: {planner.name!r} keeps state per episode; give one instance per episode"
+        )
+    planners = [planner] if isinstance(planner, Planner) else list(planner)
     if len(planners) != batch.n_episodes:
         raise ValueError(f"planner: {len(planners)} planners for {batch.n_episodes} episodes")
     for e, p in enumerate(planners):
