@@ -39,7 +39,7 @@ from probavoid.scenarios.crowd import (
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--planner", default="paper", help="registered planner name")
+    ap.add_argument("--planner", default="predictive", help="registered planner name")
     ap.add_argument("--seed", type=int, default=0, help="crowd episode seed")
     ap.add_argument("--rate", type=float, default=50.0, help="control rate, Hz")
     ap.add_argument("--humans", type=int, default=5)
