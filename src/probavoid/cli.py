@@ -398,6 +398,20 @@ def fit(
         out.print(loso_table)
 
 
+def _progress() -> Any:
+    """The progress bar of long runs, on stderr (stdout stays clean for --json)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    return Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+    )
+
+
 def _split_planners(text: str) -> list[str]:
     names = [p.strip() for p in text.split(",") if p.strip()]
     if not names:
@@ -457,8 +471,6 @@ def bench(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Run planners over a benchmark suite and report the per-planner table."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
     from probavoid import bench as B
     from probavoid import results as R
 
@@ -479,14 +491,7 @@ def bench(
         if out_dir is not None:
             store = R.ResultStore(out_dir / f"{suite}_episodes.jsonl", resume=resume)
             total = R.pending_bench(specs, run_names, params, store)
-        with Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=err,
-            transient=True,
-        ) as progress:
+        with _progress() as progress:
             task = progress.add_task(f"{suite}", total=total)
             if store is None:
                 df = B.run_bench(
@@ -619,8 +624,6 @@ def sweep(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """A grid of planner parameters x a suite's episodes, run on dask.distributed."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
     from probavoid import results as R
     from probavoid import sweep as S
 
@@ -635,14 +638,7 @@ def sweep(
                 make_planner_checked(planner, point)
             S.suite_episodes(suite, episodes, first_seed, pattern, data, humans)  # validates
             store = R.ResultStore(out_dir / "sweep_episodes.jsonl", resume=resume)
-        with Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=err,
-            transient=True,
-        ) as progress:
+        with _progress() as progress:
             task = progress.add_task(f"sweep {planner} on {suite}", total=None)
             if store is None:
                 df = S.run_sweep(
