@@ -163,7 +163,7 @@ def suites_section(paper_seeds: int, crowd_episodes: int, dense_episodes: int = 
     d = _bench(["--suite", "paper", "--planners", planners, "--episodes", str(paper_seeds),
                 "--first-seed", str(HELD_OUT)])
     lines += [f"#### Paper suite — `probavoid bench --suite paper --planners {planners} "
-              f"--episodes {paper_seeds}`", "",
+              f"--episodes {paper_seeds} --first-seed {HELD_OUT}`", "",
               f"Held-out seeds {HELD_OUT}–{HELD_OUT + paper_seeds - 1} (never used for "
               "development) for each of the five patterns; difficulty "
               f"{d['difficulty']['collision_rate']:.3f}.", ""]
