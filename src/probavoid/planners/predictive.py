@@ -249,7 +249,7 @@ class PredictivePlanner(Planner):
         margin: float = 0.05,
         influence: float = 0.5,
         tau_m: float = 1.5,
-        gain: float = 3.0,
+        gain: float = 2.5,
         smooth: float = 0.1,
         idle: float = 0.2,
         headings: int = 24,
