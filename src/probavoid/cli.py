@@ -192,7 +192,7 @@ def run(
         Path | None,
         typer.Option(help="Write a self-contained HTML page that plays the episode."),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
     """Run one episode (a paper pattern or a scenario file) and report its metrics."""
     import probavoid as pa
@@ -282,7 +282,7 @@ def predict(
         Path | None,
         typer.Option(help="Write the calibration plot (coverage vs horizon, both models; PNG)."),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
     """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage
     per horizon 1..12 and negative log-likelihood."""
@@ -336,7 +336,7 @@ def fit(
         bool,
         typer.Option("--loso", help="Also print the leave-one-scene-out coverage table."),
     ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
     """Fit the calibrated region model (global terms, per-track adaptation) on the
     development scenes. The printed values are the defaults of
@@ -411,6 +411,16 @@ def _progress() -> Any:
         transient=True,
     )
 
+# Options shared by the suite commands (bench, sweep): one declaration each.
+SuiteOpt = Annotated[str, typer.Option(help="paper | crowd | ethucy")]
+FirstSeedOpt = Annotated[
+    int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")
+]
+PatternOpt = Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")]
+DataOpt = Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")]
+HumansOpt = Annotated[int, typer.Option(help="Crowd suite: number of ORCA humans.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+
 
 def _split_planners(text: str) -> list[str]:
     names = [p.strip() for p in text.split(",") if p.strip()]
@@ -434,7 +444,7 @@ def _planner_params(items: list[str] | None, planners: list[str]) -> dict[str, d
 
 @app.command()
 def bench(
-    suite: Annotated[str, typer.Option(help="paper | crowd | ethucy")] = "paper",
+    suite: SuiteOpt = "paper",
     planners: Annotated[
         str, typer.Option(help="Comma-separated planner names.")
     ] = "straight,apf,paper",
@@ -445,14 +455,10 @@ def bench(
             "pedestrians per file (ethucy; default all)."
         ),
     ] = None,
-    first_seed: Annotated[
-        int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")
-    ] = 0,
-    pattern: Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")] = None,
-    data: Annotated[
-        list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")
-    ] = None,
-    humans: Annotated[int, typer.Option(help="Crowd suite: number of ORCA humans.")] = 5,
+    first_seed: FirstSeedOpt = 0,
+    pattern: PatternOpt = None,
+    data: DataOpt = None,
+    humans: HumansOpt = 5,
     param: Annotated[
         list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
     ] = None,
@@ -468,7 +474,7 @@ def bench(
         bool,
         typer.Option(help="Continue an interrupted run in --out: skip its finished episodes."),
     ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
     """Run planners over a benchmark suite and report the per-planner table."""
     from probavoid import bench as B
@@ -593,7 +599,7 @@ def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: 
 
 @app.command()
 def sweep(
-    suite: Annotated[str, typer.Option(help="paper | crowd | ethucy")] = "paper",
+    suite: SuiteOpt = "paper",
     planner: Annotated[str, typer.Option(help="Planner name.")] = "paper",
     grid: Annotated[
         list[str] | None, typer.Option("--grid", help="NAME=V1,V2,... (repeatable).")
@@ -601,10 +607,10 @@ def sweep(
     episodes: Annotated[
         int | None, typer.Option(help="Episodes per grid point (per group).")
     ] = None,
-    first_seed: Annotated[int, typer.Option("--first-seed", help="First seed S.")] = 0,
-    pattern: Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")] = None,
-    data: Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s).")] = None,
-    humans: Annotated[int, typer.Option(help="Crowd suite: number of humans.")] = 5,
+    first_seed: FirstSeedOpt = 0,
+    pattern: PatternOpt = None,
+    data: DataOpt = None,
+    humans: HumansOpt = 5,
     workers: Annotated[int, typer.Option(help="Local dask workers (processes).")] = 2,
     scheduler: Annotated[
         str | None, typer.Option(help="Address of an existing dask scheduler.")
@@ -621,7 +627,7 @@ def sweep(
         bool,
         typer.Option(help="Continue an interrupted sweep in --out: skip its finished episodes."),
     ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
     """A grid of planner parameters x a suite's episodes, run on dask.distributed."""
     from probavoid import results as R
