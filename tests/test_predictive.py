@@ -152,3 +152,32 @@ def test_bad_parameters_are_named() -> None:
         pa.make_planner("predictive", horizon_m=-1)
     with pytest.raises(ValueError, match="drift_window"):
         pa.make_planner("predictive", drift_window=1)
+
+
+def test_several_holds_give_one_candidate_set_per_hold() -> None:
+    p = PredictivePlanner(hold_m="1,3", speeds=(1.0,))
+    p.reset(EpisodeInfo())
+    cand = p.candidates(np.zeros(2), np.array([10.0, 0.0]), 0.5)
+    # 24 directions per hold, then standing still.
+    assert cand.shape == (2 * 24 + 1, 2)
+    # Rolled out 6 steps: the long hold keeps a sideways step for 6 steps (3 m), the
+    # short one for 2 (1 m) and then turns to the goal.
+    side = np.flatnonzero(np.isclose(cand[:, 1], 0.5) & np.isclose(cand[:, 0], 0.0, atol=1e-12))
+    path = p.rollout(np.zeros(2), np.array([10.0, 0.0]), cand, np.arange(1.0, 7.0), 1.0)
+    assert np.allclose(path[side[1], -1], [0.0, 3.0])
+    assert np.allclose(path[side[0], 1], [0.0, 1.0])
+    towards = (np.array([10.0, 0.0]) - [0.0, 1.0]) / np.sqrt(101.0)
+    assert np.allclose(path[side[0], -1], np.array([0.0, 1.0]) + 2.0 * towards)
+    with pytest.raises(ValueError, match="hold_m"):
+        PredictivePlanner(hold_m="1,-2")
+
+
+def test_end_weight_scores_the_whole_rollout() -> None:
+    p = PredictivePlanner(hold_m=3.0)
+    p.reset(EpisodeInfo())
+    goal = np.array([10.0, 0.0])
+    cand = np.array([[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]])  # straight, sideways, back
+    end = p._end_cost(np.zeros(2), goal, cand, 1.0)
+    # Straight at the goal for all 6 steps: the whole 3 m of progress, cost 0; a retreat
+    # of 3 m: cost 2; sideways 3 m: 1 - (10 - sqrt(109)) / 3.
+    assert end == pytest.approx([0.0, 1.0 - (10.0 - np.sqrt(109.0)) / 3.0, 2.0])

@@ -172,8 +172,9 @@ def radial_clearance(rel: ArrayLike, q_inv: ArrayLike) -> tuple[FloatArray, Floa
     dist = np.hypot(p[..., 0], p[..., 1])
     # |rel| (1 - 1/m) = |rel| - (radius of the ellipse along rel).
     safe_m = np.where(m > 0, m, 1.0)
-    clearance = np.where(m > 0, dist * (1.0 - 1.0 / safe_m), -np.sqrt(1.0 / np.max(
-        np.linalg.eigvalsh(qi), axis=-1)))
+    clearance = np.where(
+        m > 0, dist * (1.0 - 1.0 / safe_m), -np.sqrt(1.0 / np.max(np.linalg.eigvalsh(qi), axis=-1))
+    )
     return np.asarray(clearance, dtype=np.float64), m
 
 
@@ -207,7 +208,9 @@ class PredictivePlanner(Planner):
     from the episode, :class:`EpisodeInfo`):
 
     horizon_m : look-ahead, metres of the robot's travel (``H = ceil(horizon_m / (v dt))``
-        steps, at least 1); ``hold_m``: the part of it that keeps the candidate step;
+        steps, at least 1); ``hold_m``: the part of it that keeps the candidate step (a
+        list, e.g. ``"1,3"``: every candidate direction once per hold, longer detours
+        committed to);
         ``max_samples``: horizons evaluated at most; ``ahead_m``: the forward capsule.
     k : Mahalanobis radius of the look-ahead regions (2: 86.5 % when calibrated).
     safe_margin : clearance kept beyond both radii in the worst-case first-step check.
@@ -225,6 +228,11 @@ class PredictivePlanner(Planner):
     substeps : samples of the first step in the safety check.
     detect_s, escape_s, escape_deg, stuck_s, progress_m, oscillation_ratio : the local
         minimum / oscillation detector and its escape (module docstring).
+    end_weight : weight of the whole rollout's progress (``1 -`` the decrease of the
+        distance to the goal over ``H`` steps, per ``H v dt``) added to the first step's;
+        0 (default) scores progress on the first step only. Measured on the development
+        seeds: 0.5 halves ``stuck`` in ``multi`` but raises the crowd suite's collisions
+        from 0.2 % to 1.2 %, so it stays off.
     model : the calibrated region model (default: the fitted values).
     window : movements in the paper's region when ``calibrated=False``.
     inflate, lookahead, time_weight, calibrated, bounded, escape, speed_modulation,
@@ -236,7 +244,7 @@ class PredictivePlanner(Planner):
         "idle", "headings", "speeds", "substeps", "detect_s", "escape_s", "escape_deg",
         "stuck_s", "progress_m", "oscillation_ratio", "velocity_window", "drift_window",
         "drift_ratio", "ahead_m", "hold_m", "max_samples", "reach_floor", "unknown_speed",
-        "reach_cap", "reach_margin", "min_speed", "model",
+        "reach_cap", "reach_margin", "min_speed", "end_weight", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind",
     )  # fmt: skip
@@ -265,13 +273,14 @@ class PredictivePlanner(Planner):
         drift_window: int = 8,
         drift_ratio: float = 1.0,
         ahead_m: float = 1.0,
-        hold_m: float = 1.0,
+        hold_m: float | tuple[float, ...] | list[float] | str = 1.0,
         max_samples: int = 8,
         reach_floor: float = 0.5,
         unknown_speed: float = 1.5,
         reach_cap: bool = True,
         reach_margin: float = 0.2,
         min_speed: float = 0.3,
+        end_weight: float = 0.0,
         model: CalibratedModel | None = None,
         window: int = 5,
         inflate: bool = True,
@@ -318,7 +327,9 @@ class PredictivePlanner(Planner):
         self.drift_window = int(drift_window)
         self.drift_ratio = positive(drift_ratio, "drift_ratio", allow_zero=True)
         self.ahead_m = positive(ahead_m, "ahead_m", allow_zero=True)
-        self.hold_m = positive(hold_m, "hold_m")
+        self.holds = _parse_holds(hold_m)
+        self.hold_m = self.holds[0]
+        self.end_weight = positive(end_weight, "end_weight", allow_zero=True)
         if int(max_samples) != max_samples or max_samples < 2:
             raise ValueError(f"max_samples: must be an integer >= 2, got {max_samples!r}")
         self.max_samples = int(max_samples)
@@ -481,11 +492,19 @@ class PredictivePlanner(Planner):
         ang = base + 2.0 * np.pi * np.arange(self.headings) / self.headings
         unit = np.stack([np.cos(ang), np.sin(ang)], -1)
         fracs = self.speeds if self.speed_modulation else (1.0,)
-        steps = [unit * (reach * f) for f in fracs]
+        moving = np.concatenate([unit * (reach * f) for f in fracs], axis=0)
+        steps = [moving]
+        holds = [np.full(moving.shape[0], self.hold_m)]
+        for extra in self.holds[1:]:
+            steps.append(moving)
+            holds.append(np.full(moving.shape[0], extra))
         if self.speed_modulation:
             steps.append(np.zeros((1, 2)))
+            holds.append(np.full(1, self.hold_m))
         if 0 < dist <= reach:
             steps.append(to_goal[None])
+            holds.append(np.full(1, self.hold_m))
+        self._cand_hold = np.concatenate(holds)
         return np.concatenate(steps, axis=0)
 
     def _plan(
@@ -504,6 +523,8 @@ class PredictivePlanner(Planner):
             self._escape_side = self._freer_side(x, goal, cand, rep)
             self._choose_side_now = False
         cost = self._attraction(x, goal, cand, reach, dt) + self.gain * rep
+        if self.end_weight > 0:
+            cost = cost + self.end_weight * self._end_cost(x, goal, cand, dt)
         if self.smooth > 0:
             cost = cost + self.smooth * np.hypot(*(cand - self._prev_step).T) / max(reach, 1e-12)
         if self.safety:
@@ -544,9 +565,24 @@ class PredictivePlanner(Planner):
             progress = (d0 - np.hypot(*(x + cand - goal).T)) / reach
         return np.asarray(1.0 - progress + idle, dtype=np.float64)
 
-    def hold_steps(self, dt: float, steps: int) -> int:
+    def _end_cost(self, x: FloatArray, goal: FloatArray, cand: FloatArray, dt: float) -> FloatArray:
+        """``1 -`` the progress of each candidate's whole rollout towards the goal, per
+        step of ``v dt``: 0 for driving straight at it, larger for a detour that ends
+        farther away (a retreat most of all)."""
+        steps = self.horizon_steps(dt)
+        end = self.rollout(x, goal, cand, np.array([float(steps)]), dt)[:, -1]
+        d0 = float(np.hypot(*(goal - x)))
+        reach = self.info.speed * dt
+        need = min(steps * reach, d0)
+        if need <= 0:
+            return np.zeros(cand.shape[0])
+        progress = (d0 - np.hypot(*(end - goal).T)) / need
+        return np.asarray(1.0 - progress, dtype=np.float64)
+
+    def hold_steps(self, dt: float, steps: int, hold_m: float | None = None) -> int:
         """Steps of the rollout that keep the candidate velocity (at most ``H``)."""
-        return min(steps, max(1, math.ceil(self.hold_m / (self.info.speed * dt) - 1e-9)))
+        h = self.hold_m if hold_m is None else hold_m
+        return min(steps, max(1, math.ceil(h / (self.info.speed * dt) - 1e-9)))
 
     def rollout(
         self, x: FloatArray, goal: FloatArray, cand: FloatArray, horizons: ArrayLike, dt: float
@@ -555,16 +591,20 @@ class PredictivePlanner(Planner):
         candidate: ``x + h delta`` for the first ``hold_steps``, then straight at the goal
         at full speed (stopping on it)."""
         hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
-        hold = self.hold_steps(dt, int(hs[-1]))
-        first = x[None, None, :] + np.minimum(hs, hold)[None, :, None] * cand[:, None, :]
-        if hold >= hs[-1]:
+        cand_hold = getattr(self, "_cand_hold", None)
+        if cand_hold is None or cand_hold.shape[0] != cand.shape[0]:
+            cand_hold = np.full(cand.shape[0], self.hold_m)
+        last = int(hs[-1])
+        hold = np.array([float(self.hold_steps(dt, last, h)) for h in cand_hold])[:, None]
+        first = x[None, None, :] + np.minimum(hs[None, :], hold)[..., None] * cand[:, None, :]
+        if np.all(hold >= hs[-1]):
             return np.asarray(first, dtype=np.float64)
         x1 = x[None, :] + hold * cand  # (C, 2)
         to_goal = goal[None, :] - x1
         dist = np.hypot(*to_goal.T)
         unit = to_goal / np.where(dist > 0, dist, 1.0)[:, None]
         reach = self.info.speed * dt
-        travel = np.minimum(np.maximum(hs - hold, 0.0)[None, :] * reach, dist[:, None])
+        travel = np.minimum(np.maximum(hs[None, :] - hold, 0.0) * reach, dist[:, None])
         return np.asarray(first + travel[..., None] * unit[:, None, :], dtype=np.float64)
 
     def _repulsion(
@@ -596,7 +636,8 @@ class PredictivePlanner(Planner):
             v2 = np.square(vel).sum(-1)  # (N,)
             s_along = np.clip(
                 np.einsum("cnhi,ni->cnh", rel, vel) / np.where(v2 > 0, v2, 1.0)[None, :, None],
-                0.0, span,
+                0.0,
+                span,
             )
             rel = rel - s_along[..., None] * vel[None, :, None, :]
         clear, _ = radial_clearance(rel, q_inv[None])
@@ -612,11 +653,16 @@ class PredictivePlanner(Planner):
         sweep = rel0[None, :, None, :] + ts[None, None, :, None] * (
             cand[:, None, None, :] - disc_c[None, :, None, :]
         )
-        gap = np.hypot(sweep[..., 0], sweep[..., 1]) - ts[None, None, :] * disc_r[None, :, None]
+        dist = np.hypot(sweep[..., 0], sweep[..., 1])
         need = r_sum + self.safe_margin
-        worst = gap.min(axis=-1)  # (C, N)
-        viol = np.clip((need - worst) / max(need, 1e-9), 0.0, None).sum(axis=-1)
+        viol = self._violation(dist, ts, disc_r, need)
         return rep, viol
+
+    @staticmethod
+    def _violation(dist: FloatArray, ts: FloatArray, disc_r: FloatArray, need: float) -> FloatArray:
+        gap = dist - ts[None, None, :] * disc_r[None, :, None]
+        worst = gap.min(axis=-1)  # (C, N)
+        return np.asarray(np.clip((need - worst) / max(need, 1e-9), 0.0, None).sum(axis=-1))
 
     # --- local minima --------------------------------------------------------------------
 
@@ -706,6 +752,21 @@ def _static_scene(x: FloatArray, histories: list[FloatArray], dt: float) -> bool
         if speed > STATIC_SPEED:
             return False
     return True
+
+
+def _parse_holds(holds: float | tuple[float, ...] | list[float] | str) -> tuple[float, ...]:
+    if isinstance(holds, str):
+        try:
+            values = tuple(float(h) for h in holds.replace(";", ",").split(",") if h.strip())
+        except ValueError as exc:
+            raise ValueError(f"hold_m: expected numbers, got {holds!r}") from exc
+    elif isinstance(holds, (tuple, list)):
+        values = tuple(float(h) for h in holds)
+    else:
+        values = (float(holds),)
+    if not values or any(not (h > 0) or not math.isfinite(h) for h in values):
+        raise ValueError(f"hold_m: each must be finite and > 0, got {holds!r}")
+    return values
 
 
 def _parse_speeds(speeds: tuple[float, ...] | list[float] | str) -> tuple[float, ...]:
