@@ -112,7 +112,8 @@ def test_fit_improves_calibration_on_synthetic_walkers(tmp_path: Path) -> None:
     res = fit_calibration([path], start=start, parameters=("noise_gain", "speed_gain"),
                           max_evals=150)
     nominal = 1 - math.exp(-2)
-    before = evaluate_model(path, "calibrated", calibration=start)["coverage"]
+    # the fit fits the offline model: compare it without the online scene adaptation
+    before = evaluate_model(path, "calibrated", calibration=start)["coverage_offline"]
     after = res.coverage["synthetic0"]
     gap_before = max(abs(before[h] - nominal) for h in before)
     gap_after = max(abs(after[h] - nominal) for h in after)

@@ -51,6 +51,52 @@ Nelder–Mead search over the logarithms of the gains. Re-run it with ``probavoi
 scenes, score the third), the estimate of the coverage on an unseen scene. ``R`` was
 chosen by that table: ``R = 1`` generalised best (``R = 4, 6`` fit as well in-sample but
 held out Hotel at 0.95–0.99 from h = 4 on).
+
+Online scene adaptation. Scenes differ systematically in how predictable their people
+are, so a model fitted on some scenes misses on another (held out, the offline model above
+covered 0.78–0.81 on ETH and up to 0.94 on Hotel). Without refitting, :func:`evaluate_model`
+rescales it per recording and horizon, online, the way a running robot could: the region
+of a prediction made at time ``t`` is the k-sigma ellipse of ``s_h(t) Σ(h)``, with ``Σ(h)``
+the offline covariance above (per-track ``λ`` and ``c`` included) and::
+
+    s_h(t) = q_h(t) exp(θ_h(t))
+
+computed only from the predictions of the same recording (all tracks) that are *complete*
+at ``t``: made at ``t_j`` and with their whole window observed, ``t_j + pred_len dt <= t``
+(so they are the same population the coverage is measured on, and no position after ``t``
+is used; a window is counted as a prediction when it is made, whatever happens later).
+With ``m_j^2 = e_j^T Σ(h)^-1 e_j`` their offline Mahalanobis squares at horizon ``h``:
+
+- ``q_h(t)``, the scene quantile: the scale at which a weighted share ``1 - exp(-k^2/2)``
+  of them falls inside, i.e. the solution of::
+
+      [w_0 F_0(q) + Σ_j w_j 1{m_j^2 <= k^2 q}] / (w_0 + Σ_j w_j) = 1 - exp(-k^2/2)
+
+  (a conformal quantile), with ``w_j = exp(-(t - c_j)/τ)`` decaying with the time since
+  the prediction completed, ``c_j`` (the scene's predictability drifts: a crowd arrives,
+  people stop), and ``w_0 = n_0 exp(-(t - t_0)/τ)`` pseudo-predictions of the fitted model
+  seen at the start ``t_0`` of the recording, with ``χ²₂`` scores,
+  ``F_0(q) = 1 - exp(-k^2 q/2)`` (``q = 1`` is what the fitted model claims). Before the
+  first prediction completes ``q = 1``: the cold start is the offline model. Solved on a
+  log grid of scales, 0.77 % apart, 0.01–100.
+- ``θ_h(t)``, coverage feedback (adaptive conformal inference, Gibbs & Candès 2021): each
+  completed prediction moves it by ``γ (1{m_j^2 > k^2 s_h(t_j)} - exp(-k^2/2))`` — up if
+  its region (the one it was given) missed, down if it held — with ``γ = g / (1 + g N)``
+  and ``N`` the predictions in flight (made, not yet complete). Summed over a recording
+  with a constant step this telescopes: the coverage at ``h`` is
+  ``nominal - θ_h(end) / (γ n_h)``, so a persistent miss of ``q`` is corrected; the step
+  shrinks with ``N`` so that the delayed loop (``N`` outcomes still on the way) stays
+  stable in dense crowds.
+
+Parameters (``CalibratedModel.scene_prior``, ``scene_memory``, ``scene_gain``):
+``n_0 = 50``, ``τ = 30 s``, ``g = 0.03``, chosen by leave-one-scene-out on the development
+scenes (the held-out ETH, Hotel and Zara 1 within 1 pp at h = 1, 4, 8, 12; ``τ = 20``–``30 s``
+did best, 60–120 s left up to 3–4 pp, ``n_0`` barely matters because the prior fades).
+``scene_prior=None`` (``probavoid predict --no-adapt``) is the offline model; the fit
+(``probavoid fit``) fits the offline part only. The price of a short memory is a scale
+that moves with the scene: its logarithm varies over a recording with a standard
+deviation of about 0.5 at h = 1 and up to 1 at h = 12 (a factor of 2–3 in variance) on the
+development scenes. A single recording: nothing is carried from one file to the next.
 """
 
 from __future__ import annotations
@@ -67,7 +113,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from probavoid._checks import as_history, positive
 from probavoid.data.ethucy import DataError, Recording, load_ethucy
-from probavoid.evaluate import evaluate_prediction, nominal_coverage, prediction_windows
+from probavoid.evaluate import (
+    evaluate_prediction,
+    nominal_coverage,
+    prediction_windows_at,
+)
 from probavoid.prediction import last_velocity, predict_mean
 from probavoid.region import PredictionRegion
 
@@ -83,6 +133,9 @@ __all__ = [
     "loso_calibration",
     "LosoResult",
     "nelder_mead",
+    "online_scene_scales",
+    "scene_scales",
+    "SceneScale",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -91,7 +144,11 @@ MODELS: tuple[PredictionModel, ...] = ("paper", "calibrated")
 
 
 _INTEGER_FIELDS = {"obs_window", "residual_horizons"}
-_NONZERO_FIELDS = {"prior_strength", "scale"}
+
+#: Defaults of the online scene adaptation, ``n_0``, ``τ`` (s) and ``g`` (module docstring):
+#: chosen by leave-one-scene-out on the development scenes.
+SCENE_PRIOR, SCENE_MEMORY, SCENE_GAIN = 50.0, 30.0, 0.03
+_NONZERO_FIELDS = {"prior_strength", "scale", "scene_prior", "scene_memory"}
 
 
 @dataclass(frozen=True)
@@ -117,6 +174,18 @@ class CalibratedModel:
     prior_strength : ``ν``, pseudo-observations of the global model in the per-track
         scale ``λ`` (shrinkage; large: trust the global model).
     scale : ``c``, a global multiplier of the whole covariance.
+    scene_prior : ``n_0``, pseudo-predictions of the fitted model (χ²₂ scores) the online
+        scene scale starts from; they fade like real ones. ``None``: no scene adaptation,
+        the offline model (``probavoid predict --no-adapt``).
+    scene_memory : ``τ``, seconds; a completed prediction's weight in the scene quantile
+        decays as ``exp(-age / τ)``.
+    scene_gain : ``g``, step of the coverage feedback (adaptive conformal inference) on
+        the scene scale's logarithm; 0: the quantile alone.
+
+    The three ``scene_*`` fields act only in :func:`evaluate_model` (and
+    :class:`SceneScale`): the scale is a property of a recording, not of one history, so
+    :func:`calibrated_covariance` is the offline model. They were chosen by
+    leave-one-scene-out on the development scenes; the fit does not change them.
     """
 
     floor: float = 0.00654186
@@ -134,10 +203,13 @@ class CalibratedModel:
     residual_horizons: int = 1
     prior_strength: float = 5.38842
     scale: float = 1.80828
+    scene_prior: float | None = SCENE_PRIOR
+    scene_memory: float = SCENE_MEMORY
+    scene_gain: float = SCENE_GAIN
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            if f.name in _INTEGER_FIELDS:
+            if f.name in _INTEGER_FIELDS or (f.name == "scene_prior" and self.scene_prior is None):
                 continue
             positive(getattr(self, f.name), f.name, allow_zero=f.name not in _NONZERO_FIELDS)
         if int(self.obs_window) != self.obs_window or self.obs_window < 1:
@@ -146,8 +218,17 @@ class CalibratedModel:
         if isinstance(r, bool) or int(r) != r or r < 0:
             raise ValueError(f"residual_horizons: must be an integer >= 0, got {r!r}")
 
-    def to_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, float | None]:
         return dataclasses.asdict(self)
+
+    @property
+    def adapts(self) -> bool:
+        """Whether :func:`evaluate_model` adapts the scale online to the recording."""
+        return self.scene_prior is not None
+
+    def offline(self) -> CalibratedModel:
+        """The same model without the online scene adaptation."""
+        return dataclasses.replace(self, scene_prior=None)
 
     def base(self) -> CalibratedModel:
         """The same model without the per-track adaptation and global scale (``Σ_0``)."""
@@ -199,9 +280,7 @@ def _covariance_from_features(
         + speed_term[..., None, None, None]
         * (t**m.speed_time_power)[:, None, None]
         * aniso[..., None, :, :]
-        + (m.accel_gain**2 * a2)[..., None, None, None]
-        * (t**m.accel_power)[:, None, None]
-        * eye
+        + (m.accel_gain**2 * a2)[..., None, None, None] * (t**m.accel_power)[:, None, None] * eye
     )
     return np.asarray(sig, dtype=np.float64)
 
@@ -339,6 +418,171 @@ def gaussian_nll(err: ArrayLike, cov: ArrayLike) -> FloatArray:
     return np.asarray(np.where(np.isfinite(m2), out, np.inf), dtype=np.float64)
 
 
+# --- online scene adaptation ---------------------------------------------------------------
+
+#: The scene quantile is solved on this log-uniform grid of scales (0.77 % steps, 1 exactly
+#: on it); beyond it the quantile saturates (the feedback term still moves).
+_SCENE_GRID = np.exp(np.linspace(-math.log(100.0), math.log(100.0), 1201))
+#: Bound on the feedback term ``|log|`` (a guard, far beyond what a real scene needs).
+_THETA_CAP = 5.0
+
+
+class SceneScale:
+    """The online scene scale ``s_h(t)`` of one recording (module docstring), as a state.
+
+    Feed it, in time order, the predictions as they are made (:meth:`predict`: returns the
+    scale to use now) and as their outcome is observed (:meth:`complete`: their offline
+    Mahalanobis squares and the scales they were given). Nothing else enters: it is causal
+    by construction. :func:`online_scene_scales` drives it over a whole recording.
+
+    Parameters
+    ----------
+    horizons : ``H``, the number of horizons (each has its own scale).
+    k : Mahalanobis radius of the region; the target coverage is ``1 - exp(-k^2/2)``.
+    prior : ``n_0`` (``CalibratedModel.scene_prior``).
+    memory : ``τ``, seconds (``CalibratedModel.scene_memory``).
+    gain : ``g`` (``CalibratedModel.scene_gain``).
+    """
+
+    def __init__(
+        self, horizons: int, k: float = 2.0, prior: float = SCENE_PRIOR,
+        memory: float = SCENE_MEMORY, gain: float = SCENE_GAIN,
+    ) -> None:  # fmt: skip
+        self.k2 = positive(k, "k") ** 2
+        self.nominal = nominal_coverage(k)
+        self.memory = positive(memory, "memory")
+        self.gain = positive(gain, "gain", allow_zero=True)
+        n = len(_SCENE_GRID)
+        #: weight of the completed predictions per grid bucket: ``[h, b]`` covered from
+        #: ``_SCENE_GRID[b]`` on; ``b = n``: not even at the largest scale
+        self._hist = np.zeros((int(horizons), n + 1))
+        self._prior = positive(prior, "prior")
+        self._prior_cdf = 1.0 - np.exp(-self.k2 * _SCENE_GRID / 2.0)  # χ²₂: what Σ claims
+        self._theta = np.zeros(int(horizons))
+        self._time: float | None = None
+        self._completed = 0
+        self._in_flight = 0
+
+    def _advance(self, t: float) -> None:
+        if self._time is not None:
+            if t < self._time:
+                raise ValueError(f"t: must not decrease ({t} after {self._time})")
+            # a single very long pause forgets the past completely rather than underflowing
+            decay = max(math.exp(-(t - self._time) / self.memory), 1e-100)
+            self._hist *= decay
+            self._prior *= decay
+            total = self._prior + float(self._hist[0].sum())
+            if total < 1e-100:  # renormalise: only ratios of weights matter
+                self._hist /= total
+                self._prior /= total
+        self._time = float(t)
+
+    def scale(self) -> FloatArray:
+        """``s_h`` now, ``(H,)``: the scene quantile times the feedback term."""
+        q = np.ones(self._theta.shape)
+        if self._completed:
+            cover = np.cumsum(self._hist, axis=1)[:, :-1]
+            cdf = (self._prior * self._prior_cdf + cover) / (
+                self._prior + cover[:, -1:] + self._hist[:, -1:]
+            )
+            above = cdf >= self.nominal
+            g = np.where(above.any(axis=1), np.argmax(above, axis=1), len(_SCENE_GRID) - 1)
+            g0 = np.maximum(g - 1, 0)
+            rows = np.arange(g.size)
+            f0, f1 = cdf[rows, g0], cdf[rows, g]
+            frac = np.clip((self.nominal - f0) / np.where(f1 > f0, f1 - f0, 1.0), 0.0, 1.0)
+            log_grid = np.log(_SCENE_GRID)
+            q = np.exp(log_grid[g0] + frac * (log_grid[g] - log_grid[g0]))
+        return np.asarray(q * np.exp(self._theta), dtype=np.float64)
+
+    def predict(self, t: float, n: int = 1) -> FloatArray:
+        """``n`` predictions are made at time ``t`` (seconds): the scale they get, ``(H,)``."""
+        self._advance(t)
+        self._in_flight += int(n)
+        return self.scale()
+
+    def complete(self, t: float, scores: ArrayLike, used: ArrayLike) -> None:
+        """Predictions whose outcome is observed at time ``t``.
+
+        scores : ``(B, H)`` their Mahalanobis squares ``e^T Σ(h)^-1 e`` under the offline
+            model (``inf`` / NaN: never covered).
+        used : ``(B, H)`` or ``(H,)`` the scales they were made with (:meth:`predict`).
+        """
+        self._advance(t)
+        m2 = np.asarray(scores, dtype=np.float64).reshape(-1, self._theta.size)
+        b = m2.shape[0]
+        if b == 0:
+            return
+        m2 = np.where(np.isnan(m2), np.inf, m2)
+        # adaptive conformal inference on log s; the step shrinks with the predictions in
+        # flight so that the delayed feedback loop stays stable in dense scenes
+        step = self.gain / (1.0 + self.gain * max(self._in_flight, b))
+        miss = m2 > self.k2 * np.asarray(used, dtype=np.float64)
+        self._theta = np.clip(
+            self._theta + step * (miss.sum(axis=0) - (1.0 - self.nominal) * b),
+            -_THETA_CAP, _THETA_CAP,
+        )  # fmt: skip
+        bucket = np.searchsorted(_SCENE_GRID, m2 / self.k2, side="left")  # (B, H)
+        n = self._hist.shape[1]
+        flat = (np.arange(m2.shape[1]) * n + bucket).ravel()
+        self._hist += np.bincount(flat, minlength=self._hist.size).reshape(self._hist.shape)
+        self._completed += b
+        self._in_flight = max(self._in_flight - b, 0)
+
+
+def online_scene_scales(
+    scores: ArrayLike,
+    made: ArrayLike,
+    ready: ArrayLike,
+    k: float = 2.0,
+    prior: float = SCENE_PRIOR,
+    memory: float = SCENE_MEMORY,
+    gain: float = SCENE_GAIN,
+) -> FloatArray:
+    """The scene scale each prediction of a recording gets, made causally in time order.
+
+    Parameters
+    ----------
+    scores : ``(N, H)`` offline Mahalanobis squares ``e^T Σ(h)^-1 e`` of all predictions.
+    made : ``(N,)`` when each prediction is made (its last observation); seconds, or any
+        unit ``memory`` is given in.
+    ready : ``(N,)`` ``> made``: when its outcome is observed and may enter the scale of
+        later predictions (at equal times, outcomes enter before the new predictions).
+    k, prior, memory, gain : as :class:`SceneScale`.
+
+    Returns
+    -------
+    ``(N, H)`` scales; the prediction's region is the k-sigma ellipse of ``s Σ(h)``. A
+    prediction's scale depends only on the predictions with ``ready <= made``.
+    """
+    m2 = np.asarray(scores, dtype=np.float64)
+    t_made = np.asarray(made, dtype=np.float64)
+    t_ready = np.asarray(ready, dtype=np.float64)
+    if m2.ndim != 2 or t_made.shape != (m2.shape[0],) or t_ready.shape != t_made.shape:
+        raise ValueError(
+            f"scores (N, H), made and ready (N,): got {m2.shape}, {t_made.shape}, {t_ready.shape}"
+        )
+    if np.any(~(t_ready > t_made)):
+        raise ValueError("ready: each outcome must be observed after its prediction is made")
+    state = SceneScale(m2.shape[1], k=k, prior=prior, memory=memory, gain=gain)
+    out = np.ones_like(m2)
+    times, index = np.unique(np.concatenate([t_ready, t_made]), return_inverse=True)
+    n = m2.shape[0]
+    ready_at, made_at = index[:n], index[n:]
+    by_ready = np.argsort(ready_at, kind="stable")
+    by_made = np.argsort(made_at, kind="stable")
+    r_bounds = np.searchsorted(ready_at[by_ready], np.arange(times.size + 1))
+    m_bounds = np.searchsorted(made_at[by_made], np.arange(times.size + 1))
+    for j, t in enumerate(times.tolist()):
+        done = by_ready[r_bounds[j] : r_bounds[j + 1]]
+        if done.size:
+            state.complete(t, m2[done], out[done])
+        new = by_made[m_bounds[j] : m_bounds[j + 1]]
+        if new.size:
+            out[new] = state.predict(t, new.size)
+    return out
+
+
 def _load(recording_or_path: Recording | str | os.PathLike[str]) -> Recording:
     if isinstance(recording_or_path, Recording):
         return recording_or_path
@@ -364,32 +608,44 @@ def evaluate_model(
     ``nll`` (mean over windows and horizons, nats per 2-D position; ``inf`` when some
     covariance is singular), ``nll_regular`` (the mean over the non-singular ones),
     ``singular_fraction`` and ``nll_by_horizon``.
+
+    With ``"calibrated"`` and the online scene adaptation on (``calibration.scene_prior``
+    not ``None``, the default), ``coverage`` and the NLL are those of the adapted regions
+    ``s_h(t) Σ(h)``: each window's prediction is made at the frame of its last observed
+    position, and ``s_h`` comes only from the windows completed by then (module
+    docstring). The offline model's figures are kept as ``coverage_offline`` and
+    ``nll_offline``; ``scene_scale`` holds the median of ``s_h`` over the windows per
+    horizon (1 without adaptation).
     """
     if model not in MODELS:
         raise ValueError(f"model: unknown name {model!r} (known: {', '.join(MODELS)})")
     rec = _load(recording_or_path)
     base = evaluate_prediction(rec, obs_len=obs_len, pred_len=pred_len, window=window, k=k)
-    windows = prediction_windows(rec, obs_len, pred_len)
-    obs, fut = windows[:, :obs_len], windows[:, obs_len:]
+    obs, err, last_frames = _prediction_errors(rec, obs_len, pred_len)
     hs = np.arange(1, pred_len + 1)
-    pred = np.stack([predict_mean(obs, int(h)) for h in hs], axis=1)
-    err = fut - pred  # (W, H, 2)
     if model == "paper":
         from probavoid.prediction import movement_statistics
 
         _, c = movement_statistics(obs, window)
         cov = hs[None, :, None, None] * c[:, None]
     else:
-        cov = calibrated_covariance(obs, hs, rec.dt, calibration)
+        m = calibration if calibration is not None else CalibratedModel()
+        cov = calibrated_covariance(obs, hs, rec.dt, m)
         m2, _ = _mahalanobis_and_logdet(err, cov)
-        inside = m2 <= k * k * (1.0 + 1e-12)
-        base["coverage"] = {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
+        base["coverage_offline"] = _coverage(m2, hs, k)
+        base["nll_offline"] = _mean_nll(gaussian_nll(err, cov))
+        scales = _scene_scales(m2, last_frames, rec, m, k, pred_len)
+        cov = scales[..., None, None] * cov
+        base["coverage"] = _coverage(m2 / scales, hs, k)
+        base["scene_scale"] = {
+            str(int(h)): float(np.median(scales[:, i])) for i, h in enumerate(hs)
+        }
         base.pop("window", None)
-        base["calibration"] = (calibration or CalibratedModel()).to_dict()
+        base["calibration"] = m.to_dict()
     nll = gaussian_nll(err, cov)
     finite = np.isfinite(nll)
     base["model"] = model
-    base["nll"] = float(nll.mean()) if finite.all() else math.inf
+    base["nll"] = _mean_nll(nll)
     base["nll_regular"] = float(nll[finite].mean()) if finite.any() else math.inf
     base["singular_fraction"] = float(1.0 - finite.mean())
     base["nll_by_horizon"] = {
@@ -397,6 +653,69 @@ def evaluate_model(
         for i, h in enumerate(hs)
     }
     return base
+
+
+def scene_scales(
+    recording_or_path: Recording | str | os.PathLike[str],
+    calibration: CalibratedModel | None = None,
+    k: float = 2.0,
+    obs_len: int = 8,
+    pred_len: int = 12,
+) -> FloatArray:
+    """The online scene scale ``s_h(t)`` of every window, ``(W, H = pred_len)``.
+
+    Windows in the order of :func:`probavoid.evaluate.prediction_windows`; the calibrated
+    region of window ``w`` at horizon ``h`` is the k-sigma ellipse of
+    ``s[w, h-1] * calibrated_covariance(...)``, as scored by :func:`evaluate_model`.
+    All ones when ``calibration.scene_prior`` is ``None``.
+    """
+    m = calibration if calibration is not None else CalibratedModel()
+    rec = _load(recording_or_path)
+    obs, err, last_frames = _prediction_errors(rec, obs_len, pred_len)
+    cov = calibrated_covariance(obs, np.arange(1, pred_len + 1), rec.dt, m)
+    m2, _ = _mahalanobis_and_logdet(err, cov)
+    return _scene_scales(m2, last_frames, rec, m, k, pred_len)
+
+
+def _prediction_errors(
+    rec: Recording, obs_len: int, pred_len: int
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """Observed parts ``(W, obs_len, 2)``, errors of eq (1) ``(W, pred_len, 2)`` and the
+    frame of each window's last observation ``(W,)``."""
+    windows, last_frames = prediction_windows_at(rec, obs_len, pred_len)
+    obs, fut = windows[:, :obs_len], windows[:, obs_len:]
+    pred = np.stack([predict_mean(obs, h) for h in range(1, pred_len + 1)], axis=1)
+    return obs, fut - pred, last_frames
+
+
+def _scene_scales(
+    m2: FloatArray,
+    last_frames: NDArray[np.int64],
+    rec: Recording,
+    m: CalibratedModel,
+    k: float,
+    pred_len: int,
+) -> FloatArray:
+    """:func:`online_scene_scales` of windows with offline scores ``m2`` ``(W, H)``."""
+    if m.scene_prior is None:
+        return np.ones(m2.shape)
+    # time in steps of the recording (exact integers); a window completes pred_len steps
+    # after its prediction, when its last target is observed
+    made = (last_frames - rec.first_frame) // rec.frame_step
+    return online_scene_scales(
+        m2, made, made + pred_len, k=k, prior=m.scene_prior, memory=m.scene_memory / rec.dt,
+        gain=m.scene_gain,
+    )  # fmt: skip
+
+
+def _coverage(m2: FloatArray, hs: NDArray[Any], k: float) -> dict[str, float]:
+    """Fraction of windows inside the k-sigma ellipse per horizon (boundary included)."""
+    inside = m2 <= k * k * (1.0 + 1e-12)
+    return {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
+
+
+def _mean_nll(nll: FloatArray) -> float:
+    return float(nll.mean()) if np.isfinite(nll).all() else math.inf
 
 
 # --- fitting -------------------------------------------------------------------------------
@@ -534,13 +853,11 @@ def fit_calibration(
     names_of_files = []
     for item in data:
         rec = _load(item)
-        windows = prediction_windows(rec, obs_len, pred_len)
-        if windows.shape[0] == 0:
+        obs, err, _ = _prediction_errors(rec, obs_len, pred_len)
+        if obs.shape[0] == 0:
             raise DataError(f"{rec.name}: no full window of {obs_len + pred_len} positions")
-        obs, fut = windows[:, :obs_len], windows[:, obs_len:]
-        pred = np.stack([predict_mean(obs, int(h)) for h in hs], axis=1)
         feats = _track_features(obs, base, rec.dt)
-        scenes.append((feats, fut - pred, rec.dt, rec.name))
+        scenes.append((feats, err, rec.dt, rec.name))
         names_of_files.append(str(rec.path) if rec.path is not None else rec.name)
 
     def objective(theta: FloatArray, temp: float) -> float:
@@ -605,9 +922,17 @@ def loso_calibration(
     models: dict[str, CalibratedModel] = {}
     for i, rec in enumerate(recs):
         others = recs[:i] + recs[i + 1 :]
-        fitted = fit_calibration(others, k=k, obs_len=obs_len, pred_len=pred_len, start=start,
-                                 parameters=parameters, max_evals=max_evals).model
-        held[rec.name] = evaluate_model(rec, "calibrated", k=k, calibration=fitted,
-                                        obs_len=obs_len, pred_len=pred_len)
+        fitted = fit_calibration(
+            others,
+            k=k,
+            obs_len=obs_len,
+            pred_len=pred_len,
+            start=start,
+            parameters=parameters,
+            max_evals=max_evals,
+        ).model
+        held[rec.name] = evaluate_model(
+            rec, "calibrated", k=k, calibration=fitted, obs_len=obs_len, pred_len=pred_len
+        )
         models[rec.name] = fitted
     return LosoResult(held, models)

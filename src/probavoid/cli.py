@@ -266,7 +266,9 @@ def scenario_command(
     out.print(
         f"{file}: ok - {sc.name!r}, {n} obstacle(s), planner {spec.planner}, "
         f"dt {sc.dt:g} s, {sc.max_steps} steps",
-        markup=False, highlight=False, soft_wrap=True,
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
     )
 
 
@@ -282,17 +284,28 @@ def predict(
         Path | None,
         typer.Option(help="Write the calibration plot (coverage vs horizon, both models; PNG)."),
     ] = None,
+    adapt: Annotated[
+        bool,
+        typer.Option(
+            "--adapt/--no-adapt",
+            help="Calibrated model: rescale it online to the recording (causal; default) "
+            "or use the fitted offline model alone.",
+        ),
+    ] = True,
     as_json: JsonOpt = False,
 ) -> None:
     """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage
-    per horizon 1..12 and negative log-likelihood."""
-    from probavoid.calibration import MODELS, PredictionModel, evaluate_model
+    per horizon 1..12 and negative log-likelihood. The calibrated model adapts online to
+    the recording (``coverage``) and also reports its offline figures
+    (``coverage_offline``)."""
+    from probavoid.calibration import MODELS, CalibratedModel, PredictionModel, evaluate_model
 
+    calibration = None if adapt else CalibratedModel().offline()
     try:
         if model not in MODELS:
             raise UsageError(f"--model: unknown name {model!r} (known: {', '.join(MODELS)})")
         chosen = cast(PredictionModel, model)
-        result = evaluate_model(data, chosen, k=k, window=window)
+        result = evaluate_model(data, chosen, k=k, window=window, calibration=calibration)
         if plot is not None:
             from probavoid.calibration_plot import plot_calibration
             from probavoid.plot import save
@@ -300,7 +313,7 @@ def predict(
             other: PredictionModel = "calibrated" if model == "paper" else "paper"
             both: dict[str, Any] = {
                 model: result,
-                other: evaluate_model(data, other, k=k, window=window),
+                other: evaluate_model(data, other, k=k, window=window, calibration=calibration),
             }
             save(plot_calibration(both, title=f"Calibration on {data.name}"), plot)
     except (ValueError, OSError) as exc:
@@ -311,14 +324,23 @@ def predict(
     table = Table(title=f"Prediction on {data.name} ({result['windows']} windows, {model} model)")
     table.add_column("metric")
     table.add_column("value", justify="right")
-    table.add_row("ADE [m]", f"{result['ade']:.3f}")
-    table.add_row("FDE [m]", f"{result['fde']:.3f}")
+    offline = result.get("coverage_offline") if adapt else None
+    if offline is not None:
+        table.add_column("offline", justify="right")
+
+    def row(name: str, value: str, off: str = "") -> None:
+        table.add_row(name, value, *((off,) if offline is not None else ()))
+
+    def nats(v: float) -> str:
+        return f"{v:.3f}" if math.isfinite(v) else "inf (singular regions)"
+
+    row("ADE [m]", f"{result['ade']:.3f}")
+    row("FDE [m]", f"{result['fde']:.3f}")
     for h, cov in result["coverage"].items():
-        table.add_row(f"coverage h={h}", f"{cov:.3f}")
-    table.add_row("nominal", f"{result['nominal']:.3f}")
-    nll = result["nll"]
-    table.add_row("NLL [nats]", f"{nll:.3f}" if math.isfinite(nll) else "inf (singular regions)")
-    table.add_row("singular regions", f"{result['singular_fraction']:.3f}")
+        row(f"coverage h={h}", f"{cov:.3f}", f"{offline[h]:.3f}" if offline else "")
+    row("nominal", f"{result['nominal']:.3f}")
+    row("NLL [nats]", nats(result["nll"]), nats(result["nll_offline"]) if offline else "")
+    row("singular regions", f"{result['singular_fraction']:.3f}")
     out.print(table)
     if plot is not None:
         out.print(f"calibration plot written to {plot}")
@@ -365,8 +387,14 @@ def fit(
     }
     if held is not None:
         obj["loso"] = {
-            name: {"coverage": r["coverage"], "nll": r["nll"], "windows": r["windows"],
-                   "model": held.models[name].to_dict()}
+            name: {
+                "coverage": r["coverage"],
+                "coverage_offline": r["coverage_offline"],
+                "nll": r["nll"],
+                "nll_offline": r["nll_offline"],
+                "windows": r["windows"],
+                "model": held.models[name].to_dict(),
+            }
             for name, r in held.held_out.items()
         }
     if as_json:
@@ -378,7 +406,7 @@ def fit(
     for name, value in result.model.to_dict().items():
         table.add_row(name, f"{value:.6g}")
     out.print(table)
-    cov_table = Table(title=f"Coverage after the fit (nominal {obj['nominal']:.3f})")
+    cov_table = Table(title=f"Coverage after the fit, offline model (nominal {obj['nominal']:.3f})")
     cov_table.add_column("scene")
     for h in ("1", "4", "8", "12"):
         cov_table.add_column(f"h={h}", justify="right")
@@ -386,15 +414,26 @@ def fit(
         cov_table.add_row(name, *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")))
     out.print(cov_table)
     if held is not None:
-        loso_table = Table(title="Leave-one-scene-out: each scene, model fitted on the others")
+        loso_table = Table(
+            title="Leave-one-scene-out: each scene, model fitted on the others "
+            "(adapted online to the scene; offline: without)"
+        )
         loso_table.add_column("held-out scene")
+        loso_table.add_column("model")
         for h in ("1", "4", "8", "12"):
             loso_table.add_column(f"h={h}", justify="right")
         loso_table.add_column("NLL", justify="right")
         for name, r in held.held_out.items():
-            cov = r["coverage"]
-            loso_table.add_row(name, *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")),
-                               f"{r['nll']:.3f}")
+            for label, cov, nll in (
+                ("adapted", r["coverage"], r["nll"]),
+                ("offline", r["coverage_offline"], r["nll_offline"]),
+            ):
+                loso_table.add_row(
+                    name if label == "adapted" else "",
+                    label,
+                    *(f"{cov[h]:.3f}" for h in ("1", "4", "8", "12")),
+                    f"{nll:.3f}",
+                )
         out.print(loso_table)
 
 
@@ -411,11 +450,10 @@ def _progress() -> Any:
         transient=True,
     )
 
+
 # Options shared by the suite commands (bench, sweep): one declaration each.
 SuiteOpt = Annotated[str, typer.Option(help="paper | crowd | ethucy")]
-FirstSeedOpt = Annotated[
-    int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")
-]
+FirstSeedOpt = Annotated[int, typer.Option("--first-seed", help="First seed S (seeds S..S+N-1).")]
 PatternOpt = Annotated[str | None, typer.Option(help="Paper suite: only this pattern.")]
 DataOpt = Annotated[list[Path] | None, typer.Option(help="ETH/UCY file(s) for the ethucy suite.")]
 HumansOpt = Annotated[int, typer.Option(help="Crowd suite: number of ORCA humans.")]

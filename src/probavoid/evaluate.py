@@ -51,9 +51,15 @@ from probavoid.data.ethucy import DataError, Recording, load_ethucy
 from probavoid.prediction import predict_mean
 from probavoid.region import predict_region
 
-__all__ = ["evaluate_prediction", "nominal_coverage", "prediction_windows"]
+__all__ = [
+    "evaluate_prediction",
+    "nominal_coverage",
+    "prediction_windows",
+    "prediction_windows_at",
+]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 def nominal_coverage(k: float) -> float:
@@ -67,15 +73,31 @@ def prediction_windows(recording: Recording, obs_len: int = 8, pred_len: int = 1
     Stride 1 within every uninterrupted track, tracks in the recording's order (see the
     module docstring for the exact definition).
     """
-    length = _positive_int(obs_len, "obs_len") + _positive_int(pred_len, "pred_len")
-    chunks = [
-        np.moveaxis(sliding_window_view(t.positions, length, axis=0), -1, -2)
-        for t in recording.tracks
-        if len(t) >= length
-    ]
-    if not chunks:
-        return np.empty((0, length, 2))
-    return np.ascontiguousarray(np.concatenate(chunks, axis=0), dtype=np.float64)
+    return prediction_windows_at(recording, obs_len, pred_len)[0]
+
+
+def prediction_windows_at(
+    recording: Recording, obs_len: int = 8, pred_len: int = 12
+) -> tuple[FloatArray, IntArray]:
+    """:func:`prediction_windows` and when each prediction is made.
+
+    Returns
+    -------
+    windows : ``(W, L, 2)``, the windows of :func:`prediction_windows`, same order.
+    frames : ``(W,)`` the frame number of each window's last observed position (index
+        ``obs_len - 1``); its target at horizon ``h`` is at ``frames + h * frame_step``.
+    """
+    obs_len = _positive_int(obs_len, "obs_len")
+    length = obs_len + _positive_int(pred_len, "pred_len")
+    full = [t for t in recording.tracks if len(t) >= length]
+    if not full:
+        return np.empty((0, length, 2)), np.empty(0, dtype=np.int64)
+    windows = np.concatenate(
+        [np.moveaxis(sliding_window_view(t.positions, length, axis=0), -1, -2) for t in full],
+        axis=0,
+    )
+    frames = np.concatenate([t.frames[obs_len - 1 : len(t) - length + obs_len] for t in full])
+    return np.ascontiguousarray(windows, dtype=np.float64), frames.astype(np.int64)
 
 
 def evaluate_prediction(
