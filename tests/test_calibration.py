@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from probavoid.calibration import (
     FIT_START,
     CalibratedModel,
+    SceneScale,
     calibrated_covariance,
     calibrated_region,
     evaluate_model,
@@ -20,8 +24,12 @@ from probavoid.calibration import (
     gaussian_nll,
     loso_calibration,
     nelder_mead,
+    online_scene_scales,
+    scene_scales,
 )
 from probavoid.cli import app
+from probavoid.data.ethucy import load_ethucy
+from probavoid.evaluate import prediction_windows_at
 
 
 def write_file(tmp_path: Path, seed: int = 0, peds: int = 12, frames: int = 40) -> Path:
@@ -50,9 +58,18 @@ def test_static_obstacle_gets_floor_and_growth_only() -> None:
 
 
 def test_speed_term_is_along_the_heading() -> None:
-    m = CalibratedModel(floor=0.0, noise_gain=0.0, growth=0.0, accel_gain=0.0,
-                        speed_gain=0.1, speed_power=2.0, speed_time_power=2.0, cross_ratio=0.25,
-                        residual_horizons=0, scale=1.0)
+    m = CalibratedModel(
+        floor=0.0,
+        noise_gain=0.0,
+        growth=0.0,
+        accel_gain=0.0,
+        speed_gain=0.1,
+        speed_power=2.0,
+        speed_time_power=2.0,
+        cross_ratio=0.25,
+        residual_horizons=0,
+        scale=1.0,
+    )
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])  # 1 m/s along x, dt = 1
     cov = calibrated_covariance(hist, 3, dt=1.0, model=m)
     along = 0.01 * 1.0 * 9.0
@@ -60,8 +77,16 @@ def test_speed_term_is_along_the_heading() -> None:
 
 
 def test_noise_term_follows_second_differences() -> None:
-    m = CalibratedModel(floor=0.0, noise_gain=1.0, noise_power=2.0, speed_gain=0.0,
-                        growth=0.0, accel_gain=0.0, residual_horizons=0, scale=1.0)
+    m = CalibratedModel(
+        floor=0.0,
+        noise_gain=1.0,
+        noise_power=2.0,
+        speed_gain=0.0,
+        growth=0.0,
+        accel_gain=0.0,
+        residual_horizons=0,
+        scale=1.0,
+    )
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.2], [3.0, 0.0]])
     # second differences (0, 0.2), (0, -0.4): second moment yy = (0.04 + 0.16) / 2 = 0.1
     cov = calibrated_covariance(hist, 2, dt=1.0, model=m)
@@ -109,8 +134,9 @@ def test_nelder_mead_finds_a_quadratic_minimum() -> None:
 def test_fit_improves_calibration_on_synthetic_walkers(tmp_path: Path) -> None:
     path = write_file(tmp_path)
     start = CalibratedModel(noise_gain=0.01, speed_gain=0.01, growth=0.001, accel_gain=0.0)
-    res = fit_calibration([path], start=start, parameters=("noise_gain", "speed_gain"),
-                          max_evals=150)
+    res = fit_calibration(
+        [path], start=start, parameters=("noise_gain", "speed_gain"), max_evals=150
+    )
     nominal = 1 - math.exp(-2)
     # the fit fits the offline model: compare it without the online scene adaptation
     before = evaluate_model(path, "calibrated", calibration=start)["coverage_offline"]
@@ -167,8 +193,16 @@ def test_cli_fit_prints_the_model(tmp_path: Path) -> None:
 
 def test_adaptation_scales_by_the_tracks_own_one_step_residuals() -> None:
     # Σ_0 = I (floor 1, nothing else); past one-step residuals = second differences.
-    m = CalibratedModel(floor=1.0, noise_gain=0.0, speed_gain=0.0, growth=0.0, accel_gain=0.0,
-                        residual_horizons=1, prior_strength=2.0, scale=3.0)
+    m = CalibratedModel(
+        floor=1.0,
+        noise_gain=0.0,
+        speed_gain=0.0,
+        growth=0.0,
+        accel_gain=0.0,
+        residual_horizons=1,
+        prior_strength=2.0,
+        scale=3.0,
+    )
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.2], [3.0, 0.0]])
     # residuals (0, 0.2), (0, -0.4): sum of m^2 = 0.2; λ = (2 + 0.2) / (2 + 2 * 2) = 0.3667
     cov = calibrated_covariance(hist, [1, 5], dt=1.0, model=m)
@@ -178,8 +212,16 @@ def test_adaptation_scales_by_the_tracks_own_one_step_residuals() -> None:
 
 
 def test_longer_residuals_enter_only_from_their_horizon_on() -> None:
-    m = CalibratedModel(floor=1.0, noise_gain=0.0, speed_gain=0.0, growth=0.0, accel_gain=0.0,
-                        residual_horizons=2, prior_strength=1.0, scale=1.0)
+    m = CalibratedModel(
+        floor=1.0,
+        noise_gain=0.0,
+        speed_gain=0.0,
+        growth=0.0,
+        accel_gain=0.0,
+        residual_horizons=2,
+        prior_strength=1.0,
+        scale=1.0,
+    )
     hist = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 1.0]])
     # 1-step residuals (0, 0), (0, 1); the 2-step one predicts r_3 from r_0, r_1: (0, 1)
     cov = calibrated_covariance(hist, [1, 2, 3], dt=1.0, model=m)
@@ -189,8 +231,9 @@ def test_longer_residuals_enter_only_from_their_horizon_on() -> None:
 def test_erratic_track_gets_a_wider_region_than_a_smooth_one() -> None:
     t = np.arange(8.0)
     smooth = np.stack([0.5 * t, 0 * t], axis=-1)
-    erratic = smooth + np.array([[0, 0], [0, .1], [0, -.1], [0, .1], [0, -.1], [0, .1], [0, -.1],
-                                 [0, 0]])
+    erratic = smooth + np.array(
+        [[0, 0], [0, 0.1], [0, -0.1], [0, 0.1], [0, -0.1], [0, 0.1], [0, -0.1], [0, 0]]
+    )
     erratic[-1] = erratic[-2] + (smooth[-1] - smooth[-2])  # same last velocity
     c_s = calibrated_covariance(smooth, 4, dt=0.4)
     c_e = calibrated_covariance(erratic, 4, dt=0.4)
@@ -211,12 +254,14 @@ def test_static_person_keeps_a_calibrated_floor() -> None:
 @pytest.mark.parametrize("length", [1, 2, 3, 8, 30])
 def test_outputs_are_finite_symmetric_psd_for_any_history(length: int) -> None:
     rng = np.random.default_rng(length)
-    hist = np.concatenate([
-        rng.normal(size=(5, length, 2)).cumsum(axis=-2),
-        np.zeros((1, length, 2)),  # static
-        np.broadcast_to(np.arange(length)[:, None] * [0.4, 0.0], (1, length, 2)),  # exact CV
-        1e6 * rng.normal(size=(1, length, 2)),  # wild
-    ])
+    hist = np.concatenate(
+        [
+            rng.normal(size=(5, length, 2)).cumsum(axis=-2),
+            np.zeros((1, length, 2)),  # static
+            np.broadcast_to(np.arange(length)[:, None] * [0.4, 0.0], (1, length, 2)),  # exact CV
+            1e6 * rng.normal(size=(1, length, 2)),  # wild
+        ]
+    )
     cov = calibrated_covariance(hist, np.arange(1, 13), dt=0.4)
     assert cov.shape == (8, 12, 2, 2) and np.all(np.isfinite(cov))
     np.testing.assert_array_equal(cov, np.swapaxes(cov, -1, -2))
@@ -262,20 +307,174 @@ def test_loso_scores_each_scene_with_a_model_fitted_without_it(tmp_path: Path) -
     assert set(res.held_out) == {"synthetic0", "synthetic1"}
     only_b = fit_calibration([b], parameters=("scale",), max_evals=40).model
     assert res.models["synthetic0"] == only_b
-    assert res.held_out["synthetic0"]["coverage"] == evaluate_model(
-        a, "calibrated", calibration=only_b)["coverage"]
+    assert (
+        res.held_out["synthetic0"]["coverage"]
+        == evaluate_model(a, "calibrated", calibration=only_b)["coverage"]
+    )
     with pytest.raises(ValueError, match="at least two"):
         loso_calibration([a])
 
 
 def test_cli_fit_loso_json(tmp_path: Path) -> None:
     a, b = write_file(tmp_path, seed=0), write_file(tmp_path, seed=1)
-    res = CliRunner().invoke(app, ["fit", "--data", str(a), "--data", str(b), "--max-evals",
-                                   "20", "--loso", "--json"])
+    res = CliRunner().invoke(
+        app, ["fit", "--data", str(a), "--data", str(b), "--max-evals", "20", "--loso", "--json"]
+    )
     assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout)
     assert set(obj["loso"]) == {"synthetic0", "synthetic1"}
     assert set(obj["loso"]["synthetic1"]["coverage"]) == {str(h) for h in range(1, 13)}
-    res = CliRunner().invoke(app, ["fit", "--data", str(a), "--data", str(b), "--max-evals",
-                                   "20", "--loso"])
+    res = CliRunner().invoke(
+        app, ["fit", "--data", str(a), "--data", str(b), "--max-evals", "20", "--loso"]
+    )
     assert res.exit_code == 0 and "Leave-one-scene-out" in res.output
+
+
+# --- online scene adaptation ---------------------------------------------------------------
+
+NOMINAL = 1 - math.exp(-2)
+
+
+def write_staggered(tmp_path: Path, noise: float = 0.02, seed: int = 0, peds: int = 80) -> Path:
+    """Walkers entering one after another (every 4 frames), 30 annotations each: windows are
+    made all along the recording, so the online scale has something to learn from."""
+    rng = np.random.default_rng(seed)
+    lines = []
+    for pid in range(peds):
+        heading = rng.uniform(0, 2 * np.pi)
+        p = rng.uniform(-5, 5, 2)
+        for f in range(4 * pid, 4 * pid + 30):
+            heading += rng.normal(0, 0.05)
+            p = p + 0.48 * np.array([np.cos(heading), np.sin(heading)])
+            q = p + rng.normal(0, noise, 2)
+            lines.append(f"{10 * f}\t{pid}\t{q[0]:.5f}\t{q[1]:.5f}")
+    path = tmp_path / f"staggered{seed}.txt"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_scene_scale_ignores_everything_after_the_prediction(tmp_path: Path) -> None:
+    path = write_staggered(tmp_path)
+    rec = load_ethucy(path)
+    _, made = prediction_windows_at(rec)
+    cut = int(np.median(made))
+    full = scene_scales(rec)
+    # positions after the cut replaced by nonsense: predictions up to the cut keep their scale
+    rows = [line.split("\t") for line in path.read_text().splitlines()]
+    rng = np.random.default_rng(1)
+    wild = [
+        r if int(r[0]) <= cut else [r[0], r[1], *(f"{v:.3f}" for v in rng.normal(0, 9, 2))]
+        for r in rows
+    ]
+    other = tmp_path / "wild.txt"
+    other.write_text("\n".join("\t".join(r) for r in wild) + "\n")
+    perturbed = scene_scales(other)
+    before = made <= cut
+    np.testing.assert_array_equal(perturbed[before], full[before])
+    assert not np.array_equal(perturbed[~before], full[~before])  # the test can see a change
+    # the rows after the cut removed: the windows complete by then get the same scales
+    other.write_text("\n".join("\t".join(r) for r in rows if int(r[0]) <= cut) + "\n")
+    kept = made + 12 * rec.frame_step <= cut
+    np.testing.assert_array_equal(scene_scales(other), full[kept])
+
+
+def test_cold_start_is_the_offline_model(tmp_path: Path) -> None:
+    path = write_staggered(tmp_path)
+    rec = load_ethucy(path)
+    _, made = prediction_windows_at(rec)
+    s = scene_scales(rec)
+    first_complete = made.min() + 12 * rec.frame_step
+    assert np.all(s[made < first_complete] == 1.0) and np.any(s != 1.0)
+    off = CalibratedModel().offline()
+    assert not off.adapts and off.scene_prior is None
+    np.testing.assert_array_equal(scene_scales(rec, off), 1.0)
+    res = evaluate_model(rec, "calibrated", calibration=off)
+    assert res["coverage"] == res["coverage_offline"] and res["nll"] == res["nll_offline"]
+    # every prediction made before the first one completes: adapted = offline
+    burst = write_file(tmp_path, peds=10, frames=20)
+    res = evaluate_model(burst, "calibrated")
+    assert res["coverage"] == res["coverage_offline"]
+
+
+def test_adaptation_recovers_nominal_coverage_when_the_model_is_twice_too_narrow(
+    tmp_path: Path,
+) -> None:
+    path = write_staggered(tmp_path)
+    fitted = fit_calibration(
+        [path], parameters=("floor", "growth", "growth_power", "scale"), max_evals=150
+    ).model
+    off = evaluate_model(path, "calibrated", calibration=fitted.offline())["coverage"]
+    assert all(abs(c - NOMINAL) < 0.02 for c in off.values())  # calibrated offline
+    narrow = dataclasses.replace(fitted, scale=fitted.scale / 4)  # the errors: twice its std
+    res = evaluate_model(path, "calibrated", calibration=narrow)
+    for h in ("1", "4", "8", "12"):
+        assert res["coverage_offline"][h] < 0.5, h
+        assert abs(res["coverage"][h] - NOMINAL) < 0.03, (h, res["coverage"][h])
+        assert res["scene_scale"][h] == pytest.approx(4.0, rel=0.2)  # the variance ratio
+
+
+def test_online_scale_learns_a_scores_distribution_twice_as_wide() -> None:
+    rng = np.random.default_rng(0)
+    n = 6000
+    scores = 4.0 * rng.chisquare(2, size=(n, 3))  # errors of twice the model's std
+    made = np.repeat(np.arange(n // 3), 3).astype(float)  # three predictions per step
+    s = online_scene_scales(scores, made, made + 12, memory=75.0)
+    assert np.mean(scores <= 4.0) < 0.45  # offline: 39 %
+    np.testing.assert_allclose(np.mean(scores / s <= 4.0, axis=0), NOMINAL, atol=0.01)
+    np.testing.assert_allclose(np.median(s[n // 2 :], axis=0), 4.0, rtol=0.15)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(1, 60),
+    delay=st.integers(1, 15),
+    cut=st.integers(0, 40),
+)
+def test_online_scale_is_causal_positive_and_starts_at_one(
+    seed: int, n: int, delay: int, cut: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    made = np.sort(rng.integers(0, 40, n)).astype(float)
+    ready = made + delay
+    scores = rng.exponential(2.0, (n, 2)) * rng.choice([0.1, 1.0, 30.0], (n, 1))
+    s = online_scene_scales(scores, made, ready, memory=10.0, gain=0.05)
+    assert np.all(np.isfinite(s)) and np.all(s > 0)
+    assert np.all(s[made < ready.min()] == 1.0)
+    later = ready > cut  # outcomes not yet observed at the cut may be anything
+    changed = np.where(later[:, None], rng.exponential(50.0, scores.shape), scores)
+    s2 = online_scene_scales(changed, made, ready, memory=10.0, gain=0.05)
+    np.testing.assert_array_equal(s2[made <= cut], s[made <= cut])
+
+
+def test_scene_parameters_and_time_order_are_checked() -> None:
+    with pytest.raises(ValueError, match="scene_prior"):
+        CalibratedModel(scene_prior=0.0)
+    with pytest.raises(ValueError, match="scene_memory"):
+        CalibratedModel(scene_memory=0.0)
+    with pytest.raises(ValueError, match="scene_gain"):
+        CalibratedModel(scene_gain=-1.0)
+    assert CalibratedModel(scene_prior=None).to_dict()["scene_prior"] is None
+    with pytest.raises(ValueError, match="ready"):
+        online_scene_scales(np.ones((2, 1)), [0.0, 1.0], [1.0, 1.0])
+    state = SceneScale(2)
+    state.predict(5.0)
+    with pytest.raises(ValueError, match="decrease"):
+        state.predict(4.0)
+
+
+def test_cli_predict_reports_adapted_and_offline_coverage(tmp_path: Path) -> None:
+    path = write_staggered(tmp_path)
+    run = CliRunner().invoke
+    res = run(app, ["predict", "--data", str(path), "--model", "calibrated", "--json"])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert set(obj["coverage_offline"]) == set(obj["coverage"]) and "nll_offline" in obj
+    assert obj["coverage"] != obj["coverage_offline"]
+    res = run(
+        app, ["predict", "--data", str(path), "--model", "calibrated", "--no-adapt", "--json"]
+    )
+    off = json.loads(res.stdout)
+    assert off["coverage"] == obj["coverage_offline"] and off["calibration"]["scene_prior"] is None
+    res = run(app, ["predict", "--data", str(path), "--model", "calibrated"])
+    assert res.exit_code == 0 and "offline" in res.output

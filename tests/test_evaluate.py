@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 
 from probavoid.data import DATA_ENV, DataError, load_ethucy
-from probavoid.evaluate import evaluate_prediction, nominal_coverage, prediction_windows
+from probavoid.evaluate import (
+    evaluate_prediction,
+    nominal_coverage,
+    prediction_windows,
+    prediction_windows_at,
+)
 
 REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ethucy"
 
@@ -99,6 +104,15 @@ def test_accepts_a_recording(tmp_path: Path) -> None:
     assert w.shape == (2, 20, 2)
     np.testing.assert_allclose(w[1, 0], [1.0, 0.0])
     np.testing.assert_allclose(w[1, -1], [20.0, 6.5])
+
+
+def test_windows_know_the_frame_of_their_last_observation(tmp_path: Path) -> None:
+    rec = load_ethucy(hand_recording(tmp_path))
+    w, frames = prediction_windows_at(rec)
+    np.testing.assert_array_equal(w, prediction_windows(rec))
+    np.testing.assert_array_equal(frames, [70, 80])  # pedestrian 1, 8th and 9th annotation
+    empty, none = prediction_windows_at(rec, 8, 40)
+    assert empty.shape == (0, 48, 2) and none.shape == (0,)
 
 
 def test_no_full_window_is_an_error(tmp_path: Path) -> None:

@@ -72,13 +72,14 @@ With ``m_j^2 = e_j^T Σ(h)^-1 e_j`` their offline Mahalanobis squares at horizon
 
       [w_0 F_0(q) + Σ_j w_j 1{m_j^2 <= k^2 q}] / (w_0 + Σ_j w_j) = 1 - exp(-k^2/2)
 
-  (a conformal quantile), with ``w_j = exp(-(t - c_j)/τ)`` decaying with the time since
-  the prediction completed, ``c_j`` (the scene's predictability drifts: a crowd arrives,
-  people stop), and ``w_0 = n_0 exp(-(t - t_0)/τ)`` pseudo-predictions of the fitted model
-  seen at the start ``t_0`` of the recording, with ``χ²₂`` scores,
-  ``F_0(q) = 1 - exp(-k^2 q/2)`` (``q = 1`` is what the fitted model claims). Before the
-  first prediction completes ``q = 1``: the cold start is the offline model. Solved on a
-  log grid of scales, 0.77 % apart, 0.01–100.
+  (a conformal quantile). ``w_0`` weighs pseudo-predictions of the fitted model with
+  ``χ²₂`` scores, ``F_0(q) = 1 - exp(-k^2 q/2)`` (``q = 1`` is what the fitted model
+  claims), ``n_0`` of them at the start; all weights, ``w_0`` included, decay with time as
+  ``exp(-Δt/τ)`` (the scene's predictability drifts: a crowd arrives, people stop) except
+  that forgetting never takes the total below ``n_0``: a sparse scene's quantile rests on
+  its last ``~n_0`` predictions however old, never on a handful. Before the first
+  prediction completes ``q = 1``: the cold start is the offline model. Solved on a log
+  grid of scales 0.77 % apart, 0.01–100.
 - ``θ_h(t)``, coverage feedback (adaptive conformal inference, Gibbs & Candès 2021): each
   completed prediction moves it by ``γ (1{m_j^2 > k^2 s_h(t_j)} - exp(-k^2/2))`` — up if
   its region (the one it was given) missed, down if it held — with ``γ = g / (1 + g N)``
@@ -89,14 +90,15 @@ With ``m_j^2 = e_j^T Σ(h)^-1 e_j`` their offline Mahalanobis squares at horizon
   stable in dense crowds.
 
 Parameters (``CalibratedModel.scene_prior``, ``scene_memory``, ``scene_gain``):
-``n_0 = 50``, ``τ = 30 s``, ``g = 0.03``, chosen by leave-one-scene-out on the development
-scenes (the held-out ETH, Hotel and Zara 1 within 1 pp at h = 1, 4, 8, 12; ``τ = 20``–``30 s``
-did best, 60–120 s left up to 3–4 pp, ``n_0`` barely matters because the prior fades).
-``scene_prior=None`` (``probavoid predict --no-adapt``) is the offline model; the fit
-(``probavoid fit``) fits the offline part only. The price of a short memory is a scale
-that moves with the scene: its logarithm varies over a recording with a standard
-deviation of about 0.5 at h = 1 and up to 1 at h = 12 (a factor of 2–3 in variance) on the
-development scenes. A single recording: nothing is carried from one file to the next.
+``n_0 = 20``, ``τ = 20 s``, ``g = 0.05``, chosen by leave-one-scene-out on the development
+scenes (held out, ETH, Hotel and Zara 1 within 1.2 pp of nominal at h = 1, 4, 8, 12, from
+0.78–0.94 offline; ``τ = 15``–``20 s`` did best, ``30 s`` left up to 2.3 pp; ``n_0`` from 10
+to 30 and ``g`` from 0.03 to 0.1 barely mattered). ``scene_prior=None`` (``probavoid
+predict --no-adapt``) is the offline model; ``probavoid fit`` fits the offline part only.
+The price of a short memory is a scale that moves with the scene: on the development
+scenes the standard deviation of ``log s_h`` over a recording is about 0.3–0.4 at h = 1 and
+0.9–1.1 at h = 12 (a factor of 2.5–3 in variance). A recording at a time: nothing is
+carried from one file to the next.
 """
 
 from __future__ import annotations
@@ -147,7 +149,7 @@ _INTEGER_FIELDS = {"obs_window", "residual_horizons"}
 
 #: Defaults of the online scene adaptation, ``n_0``, ``τ`` (s) and ``g`` (module docstring):
 #: chosen by leave-one-scene-out on the development scenes.
-SCENE_PRIOR, SCENE_MEMORY, SCENE_GAIN = 50.0, 30.0, 0.03
+SCENE_PRIOR, SCENE_MEMORY, SCENE_GAIN = 20.0, 20.0, 0.05
 _NONZERO_FIELDS = {"prior_strength", "scale", "scene_prior", "scene_memory"}
 
 
@@ -175,10 +177,11 @@ class CalibratedModel:
         scale ``λ`` (shrinkage; large: trust the global model).
     scale : ``c``, a global multiplier of the whole covariance.
     scene_prior : ``n_0``, pseudo-predictions of the fitted model (χ²₂ scores) the online
-        scene scale starts from; they fade like real ones. ``None``: no scene adaptation,
-        the offline model (``probavoid predict --no-adapt``).
-    scene_memory : ``τ``, seconds; a completed prediction's weight in the scene quantile
-        decays as ``exp(-age / τ)``.
+        scene scale starts from (they fade like real ones), and the least weight the
+        scene quantile keeps when forgetting. ``None``: no scene adaptation, the offline
+        model (``probavoid predict --no-adapt``).
+    scene_memory : ``τ``, seconds; weights in the scene quantile decay as
+        ``exp(-age / τ)`` (down to a total of ``n_0``).
     scene_gain : ``g``, step of the coverage feedback (adaptive conformal inference) on
         the scene scale's logarithm; 0: the quantile alone.
 
@@ -456,7 +459,7 @@ class SceneScale:
         #: weight of the completed predictions per grid bucket: ``[h, b]`` covered from
         #: ``_SCENE_GRID[b]`` on; ``b = n``: not even at the largest scale
         self._hist = np.zeros((int(horizons), n + 1))
-        self._prior = positive(prior, "prior")
+        self._prior = self._floor = positive(prior, "prior")
         self._prior_cdf = 1.0 - np.exp(-self.k2 * _SCENE_GRID / 2.0)  # χ²₂: what Σ claims
         self._theta = np.zeros(int(horizons))
         self._time: float | None = None
@@ -467,14 +470,12 @@ class SceneScale:
         if self._time is not None:
             if t < self._time:
                 raise ValueError(f"t: must not decrease ({t} after {self._time})")
-            # a single very long pause forgets the past completely rather than underflowing
-            decay = max(math.exp(-(t - self._time) / self.memory), 1e-100)
+            # forget with age, but keep at least n_0 predictions' weight (prior included):
+            # a sparse scene's quantile rests on its last predictions, however old
+            total = self._prior + float(self._hist[0].sum())
+            decay = max(math.exp(-(t - self._time) / self.memory), min(1.0, self._floor / total))
             self._hist *= decay
             self._prior *= decay
-            total = self._prior + float(self._hist[0].sum())
-            if total < 1e-100:  # renormalise: only ratios of weights matter
-                self._hist /= total
-                self._prior /= total
         self._time = float(t)
 
     def scale(self) -> FloatArray:

@@ -292,6 +292,10 @@ def predict(
             "or use the fitted offline model alone.",
         ),
     ] = True,
+    dt: Annotated[
+        float,
+        typer.Option(help="Seconds between consecutive annotations (one frame step) of the file."),
+    ] = 0.4,
     as_json: JsonOpt = False,
 ) -> None:
     """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage
@@ -299,13 +303,15 @@ def predict(
     the recording (``coverage``) and also reports its offline figures
     (``coverage_offline``)."""
     from probavoid.calibration import MODELS, CalibratedModel, PredictionModel, evaluate_model
+    from probavoid.data.ethucy import load_ethucy
 
     calibration = None if adapt else CalibratedModel().offline()
     try:
         if model not in MODELS:
             raise UsageError(f"--model: unknown name {model!r} (known: {', '.join(MODELS)})")
         chosen = cast(PredictionModel, model)
-        result = evaluate_model(data, chosen, k=k, window=window, calibration=calibration)
+        rec = load_ethucy(data, dt=dt)
+        result = evaluate_model(rec, chosen, k=k, window=window, calibration=calibration)
         if plot is not None:
             from probavoid.calibration_plot import plot_calibration
             from probavoid.plot import save
@@ -313,7 +319,7 @@ def predict(
             other: PredictionModel = "calibrated" if model == "paper" else "paper"
             both: dict[str, Any] = {
                 model: result,
-                other: evaluate_model(data, other, k=k, window=window, calibration=calibration),
+                other: evaluate_model(rec, other, k=k, window=window, calibration=calibration),
             }
             save(plot_calibration(both, title=f"Calibration on {data.name}"), plot)
     except (ValueError, OSError) as exc:
@@ -404,7 +410,7 @@ def fit(
     table.add_column("parameter")
     table.add_column("value", justify="right")
     for name, value in result.model.to_dict().items():
-        table.add_row(name, f"{value:.6g}")
+        table.add_row(name, "off" if value is None else f"{value:.6g}")
     out.print(table)
     cov_table = Table(title=f"Coverage after the fit, offline model (nominal {obj['nominal']:.3f})")
     cov_table.add_column("scene")
