@@ -16,6 +16,7 @@ from typing import Annotated, Any, NoReturn, cast
 import typer
 import typer.core
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 out = Console()
@@ -153,7 +154,7 @@ def paper(
         _fail(str(exc))
     table = Table(title=f"Paper planner, seed {seed} (sizes 0.3 + 0.3 m)")
     for col in ("pattern", "status", "collided", "min distance [m]", "path length [m]", "steps"):
-        table.add_column(col)
+        table.add_column(escape(col))
     for pattern, by_planner in summary["patterns"].items():
         m = by_planner["paper"]
         table.add_row(
@@ -335,7 +336,7 @@ def predict(
         table.add_column("offline", justify="right")
 
     def row(name: str, value: str, off: str = "") -> None:
-        table.add_row(name, value, *((off,) if offline is not None else ()))
+        table.add_row(escape(name), value, *((off,) if offline is not None else ()))
 
     def nats(v: float) -> str:
         return f"{v:.3f}" if math.isfinite(v) else "inf (singular regions)"
