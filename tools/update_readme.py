@@ -65,12 +65,17 @@ def calibration_section() -> str:
     from probavoid.data.ethucy import default_data_files
 
     hs = ("1", "4", "8", "12")
-    head = ["| scene | " + " | ".join(f"h={h}" for h in hs) + " | NLL [nats] |",
-            "| --- |" + " ---: |" * (len(hs) + 1)]
+    head = ["| scene | region | " + " | ".join(f"h={h}" for h in hs) + " | NLL [nats] |",
+            "| --- | --- |" + " ---: |" * (len(hs) + 1)]
 
-    def row(name: str, res: dict) -> str:
-        return (f"| {name} | " + " | ".join(f"{res['coverage'][h]:.3f}" for h in hs)
-                + f" | {res['nll']:.3f} |")
+    def rows_of(name: str, res: dict) -> list[str]:
+        out = [f"| {name} | adapted | " + " | ".join(f"{res['coverage'][h]:.3f}" for h in hs)
+               + f" | {res['nll']:.3f} |"]
+        if "coverage_offline" in res:
+            out.append("| | offline | "
+                       + " | ".join(f"{res['coverage_offline'][h]:.3f}" for h in hs)
+                       + f" | {res['nll_offline']:.3f} |")
+        return out
 
     rows = list(head)
     nominal = 0.0
@@ -80,15 +85,19 @@ def calibration_section() -> str:
                             "--json"], check=True, capture_output=True, text=True).stdout
         )
         nominal = res["nominal"]
-        rows.append(row(path.stem, res))
+        rows += rows_of(path.stem, res)
     fit = json.loads(
         subprocess.run([*CLI, "fit", "--loso", "--json"], check=True, capture_output=True,
                        text=True).stdout
     )
-    loso = list(head) + [row(name, res) for name, res in fit["loso"].items()]
-    return (f"Coverage of the calibrated k = 2 region (nominal {nominal:.3f}, target ±0.030). "
-            "In-sample — `probavoid predict --model calibrated --data FILE --json` with the "
-            "fitted defaults (`make results`):\n\n" + "\n".join(rows)
+    loso = list(head)
+    for name, res in fit["loso"].items():
+        loso += rows_of(name, res)
+    return (f"Coverage of the calibrated k = 2 region (nominal {nominal:.3f}, target ±0.030); "
+            "*adapted*: with the online scene adaptation (the default), *offline*: the fitted "
+            "model alone (`--no-adapt`). In-sample — `probavoid predict --model calibrated "
+            "--data FILE --json` with the fitted defaults (`make results`):\n\n"
+            + "\n".join(rows)
             + "\n\nLeave-one-scene-out — `probavoid fit --loso --json`: each scene scored by "
             "the model fitted on the other two, the estimate for a scene the fit has not "
             "seen:\n\n" + "\n".join(loso))
