@@ -13,6 +13,7 @@ and takes the one of least cost::
 
     J(c) = 1 - progress(c) + idle * (1 - |delta_c| / (v dt)) + gain * sum_i U_i(c)
            + smooth * |delta_c - delta_prev| / (v dt) + VIOLATION * [unsafe first step]
+           + ground_weight * max(0, |x + delta_c - g| - best - ground_m) / (v dt)
 
 - progress: the decrease of the distance to the goal over the step, in units of
   ``v dt`` (while escaping: the advance along the escape direction). A sidestep costs
@@ -39,6 +40,8 @@ and takes the one of least cost::
   and ``1 + min(-d, R) / R <= 2`` inside, so no input gives NaN or an infinite force, and a
   sum over many obstacles is a sum of numbers in ``[0, 2]``: it grows with the crowd but
   never cancels (force vectors of eq 19 can cancel to ``|F| = 0``).
+- ``ground_weight``: a one-sided "don't lose ground" term, the distance a step ends
+  beyond the best distance to the goal so far (plus ``ground_m``), per ``v dt``.
 - the safety check, worst case over the first step: the obstacle may end anywhere in its
   reach disc (around the mean of its recent moves, as far as the farthest of them strayed,
   at least ``reach_floor`` × its fastest step, all × ``1 + reach_margin``); along the step
@@ -233,6 +236,20 @@ class PredictivePlanner(Planner):
         0 (default) scores progress on the first step only. Measured on the development
         seeds: 0.5 halves ``stuck`` in ``multi`` but raises the crowd suite's collisions
         from 0.2 % to 1.2 %, so it stays off.
+    reach_steps, reach_weight : a worst-case reach *cone* over the rollout's steps
+        ``2..reach_steps`` (the reach disc of the safety check grown linearly with the
+        step, centre ``p + t c``, radius ``t r``): ``reach_weight`` times the summed
+        shortfall of the clearance is added to the cost (a soft check; 1 / 0, the
+        default, is off: measured to raise ``stuck`` in ``multi``).
+    ground_weight, ground_m : "don't lose ground": ``ground_weight`` times how much
+        farther from the goal than the best distance so far (plus a free ``ground_m``
+        metres) a step ends, per ``v dt``. One-sided — it never rewards progress, and a
+        small give-way is free — so a robot caught between converging obstacles stands or
+        sidesteps rather than retreats into a no-progress episode. Measured on the
+        development seeds: ``multi`` stuck 31 -> 7 per 1000 with the crowd and ETH/UCY
+        suites unchanged; ``ground_m < 0.4`` adds a collision in ``crowds_zara01``.
+    urgency_s : when > 0, ``end_weight`` and ``ground_weight`` are scaled by the time
+        without progress per ``urgency_s`` (at most 1); 0 (default): full weight always.
     model : the calibrated region model (default: the fitted values).
     window : movements in the paper's region when ``calibrated=False``.
     inflate, lookahead, time_weight, calibrated, bounded, escape, speed_modulation,
@@ -244,7 +261,8 @@ class PredictivePlanner(Planner):
         "idle", "headings", "speeds", "substeps", "detect_s", "escape_s", "escape_deg",
         "stuck_s", "progress_m", "oscillation_ratio", "velocity_window", "drift_window",
         "drift_ratio", "ahead_m", "hold_m", "max_samples", "reach_floor", "unknown_speed",
-        "reach_cap", "reach_margin", "min_speed", "end_weight", "model",
+        "reach_cap", "reach_margin", "min_speed", "end_weight", "reach_steps", "reach_weight",
+        "ground_weight", "ground_m", "urgency_s", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind",
     )  # fmt: skip
@@ -281,6 +299,11 @@ class PredictivePlanner(Planner):
         reach_margin: float = 0.2,
         min_speed: float = 0.3,
         end_weight: float = 0.0,
+        reach_steps: int = 1,
+        reach_weight: float = 0.0,
+        ground_weight: float = 2.0,
+        ground_m: float = 0.4,
+        urgency_s: float = 0.0,
         model: CalibratedModel | None = None,
         window: int = 5,
         inflate: bool = True,
@@ -330,6 +353,13 @@ class PredictivePlanner(Planner):
         self.holds = _parse_holds(hold_m)
         self.hold_m = self.holds[0]
         self.end_weight = positive(end_weight, "end_weight", allow_zero=True)
+        if int(reach_steps) != reach_steps or reach_steps < 1:
+            raise ValueError(f"reach_steps: must be a positive integer, got {reach_steps!r}")
+        self.reach_steps = int(reach_steps)
+        self.reach_weight = positive(reach_weight, "reach_weight", allow_zero=True)
+        self.ground_weight = positive(ground_weight, "ground_weight", allow_zero=True)
+        self.ground_m = positive(ground_m, "ground_m", allow_zero=True)
+        self.urgency_s = positive(urgency_s, "urgency_s", allow_zero=True)
         if int(max_samples) != max_samples or max_samples < 2:
             raise ValueError(f"max_samples: must be an integer >= 2, got {max_samples!r}")
         self.max_samples = int(max_samples)
@@ -523,8 +553,14 @@ class PredictivePlanner(Planner):
             self._escape_side = self._freer_side(x, goal, cand, rep)
             self._choose_side_now = False
         cost = self._attraction(x, goal, cand, reach, dt) + self.gain * rep
-        if self.end_weight > 0:
-            cost = cost + self.end_weight * self._end_cost(x, goal, cand, dt)
+        urgency = self._urgency()
+        if self.end_weight > 0 and urgency > 0:
+            cost = cost + urgency * self.end_weight * self._end_cost(x, goal, cand, dt)
+        if self.ground_weight > 0 and urgency > 0:
+            # Ground lost: how much farther from the goal than the best so far each step
+            # ends, per v dt (0 for any step that keeps or regains the best).
+            lost = np.maximum(np.hypot(*(x + cand - goal).T) - self._best - self.ground_m, 0.0)
+            cost = cost + urgency * self.ground_weight * lost / max(reach, 1e-12)
         if self.smooth > 0:
             cost = cost + self.smooth * np.hypot(*(cand - self._prev_step).T) / max(reach, 1e-12)
         if self.safety:
@@ -564,6 +600,13 @@ class PredictivePlanner(Planner):
         else:
             progress = (d0 - np.hypot(*(x + cand - goal).T)) / reach
         return np.asarray(1.0 - progress + idle, dtype=np.float64)
+
+    def _urgency(self) -> float:
+        """Weight in ``[0, 1]`` of the progress terms (``end_weight``, ``ground_weight``):
+        1 with ``urgency_s = 0``, else the time without progress per ``urgency_s``."""
+        if self.urgency_s <= 0:
+            return 1.0
+        return min(1.0, max(self._t - self._best_t, 0.0) / self.urgency_s)
 
     def _end_cost(self, x: FloatArray, goal: FloatArray, cand: FloatArray, dt: float) -> FloatArray:
         """``1 -`` the progress of each candidate's whole rollout towards the goal, per
@@ -656,7 +699,35 @@ class PredictivePlanner(Planner):
         dist = np.hypot(sweep[..., 0], sweep[..., 1])
         need = r_sum + self.safe_margin
         viol = self._violation(dist, ts, disc_r, need)
+        if self.reach_steps > 1 and self.reach_weight > 0:
+            rep = rep + (self.reach_weight / self.gain if self.gain > 0 else 0.0) * self._cone(
+                x, goal, cand, pos, disc_c, disc_r, need, dt
+            )
         return rep, viol
+
+    def _cone(
+        self,
+        x: FloatArray,
+        goal: FloatArray,
+        cand: FloatArray,
+        pos: FloatArray,
+        disc_c: FloatArray,
+        disc_r: FloatArray,
+        need: float,
+        dt: float,
+    ) -> FloatArray:
+        """Worst-case violation ``(C,)`` of steps ``2..reach_steps`` of the rollout: by step
+        ``t`` an obstacle may be anywhere in the cone of its reach disc, centre ``p + t c``,
+        radius ``t r``; summed over obstacles, the worst over the steps (each in ``[0, 1]``
+        per obstacle: the shortfall of the clearance ``need`` per ``need``)."""
+        n_t = (self.reach_steps - 1) * self.substeps
+        ts = 1.0 + np.arange(1, n_t + 1, dtype=np.float64) / self.substeps  # (T,)
+        path = self.rollout(x, goal, cand, ts, dt)  # (C, T, 2)
+        centre = pos[:, None, :] + ts[None, :, None] * disc_c[:, None, :]  # (N, T, 2)
+        rel = path[:, None, :, :] - centre[None]  # (C, N, T, 2)
+        gap = np.hypot(rel[..., 0], rel[..., 1]) - ts[None, None, :] * disc_r[None, :, None]
+        worst = gap.min(axis=-1)  # (C, N)
+        return np.asarray(np.clip((need - worst) / max(need, 1e-9), 0.0, 1.0).sum(axis=-1))
 
     @staticmethod
     def _violation(dist: FloatArray, ts: FloatArray, disc_r: FloatArray, need: float) -> FloatArray:
