@@ -181,3 +181,13 @@ def test_end_weight_scores_the_whole_rollout() -> None:
     # Straight at the goal for all 6 steps: the whole 3 m of progress, cost 0; a retreat
     # of 3 m: cost 2; sideways 3 m: 1 - (10 - sqrt(109)) / 3.
     assert end == pytest.approx([0.0, 1.0 - (10.0 - np.sqrt(109.0)) / 3.0, 2.0])
+
+
+@pytest.mark.parametrize("seed", [26, 239])
+def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
+    # Three erratic obstacles converge at the crossing (dev seeds of `multi`): backing away
+    # from them runs out the 10 s progress clock; giving way by at most ground_m does not.
+    scenario = pa.paper_scenario("multi")
+    assert pa.simulate(scenario, "predictive", seed=seed, ground_weight=0.0).status == "stuck"
+    res = pa.simulate(scenario, "predictive", seed=seed)
+    assert res.status == "success" and res.min_clearance > 0
