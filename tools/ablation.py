@@ -7,7 +7,7 @@ crowd and ETH/UCY suites, and writes the table as Markdown and JSON::
         [--first-seed 5000] [--data FILE ...]
 
 (``make ablation`` runs it with the defaults.) Seeds default to 5000+, outside the seeds the
-planner was developed on (0-999).
+planner was developed on (0-4999).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("- reach cap", {"reach_cap": False}),
     ("- adaptive drift model (always eq 1)", {"adaptive": False}),
     ("- passing behind (no forward capsule)", {"pass_behind": False}),
+    ("- not losing ground", {"ground_weight": 0.0}),
 ]
 
 
