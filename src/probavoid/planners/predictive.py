@@ -397,6 +397,7 @@ class PredictivePlanner(Planner):
         self._choose_side_now = False
         self._prev_step = np.zeros(2)
         self._trail: list[tuple[float, FloatArray]] = []
+        self._cand_hold: FloatArray | None = None
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
@@ -622,10 +623,13 @@ class PredictivePlanner(Planner):
         progress = (d0 - np.hypot(*(end - goal).T)) / need
         return np.asarray(1.0 - progress, dtype=np.float64)
 
-    def hold_steps(self, dt: float, steps: int, hold_m: float | None = None) -> int:
-        """Steps of the rollout that keep the candidate velocity (at most ``H``)."""
-        h = self.hold_m if hold_m is None else hold_m
-        return min(steps, max(1, math.ceil(h / (self.info.speed * dt) - 1e-9)))
+    def hold_steps(self, dt: float, steps: int, hold_m: ArrayLike | None = None) -> FloatArray:
+        """Steps of the rollout that keep the candidate velocity, at least 1 and at most
+        ``steps``, for each hold (metres; default ``hold_m``), as floats of ``hold_m``'s
+        shape."""
+        h = np.asarray(self.hold_m if hold_m is None else hold_m, dtype=np.float64)
+        per_step = np.ceil(h / (self.info.speed * dt) - 1e-9)
+        return np.asarray(np.minimum(float(steps), np.maximum(1.0, per_step)), dtype=np.float64)
 
     def rollout(
         self, x: FloatArray, goal: FloatArray, cand: FloatArray, horizons: ArrayLike, dt: float
@@ -634,11 +638,10 @@ class PredictivePlanner(Planner):
         candidate: ``x + h delta`` for the first ``hold_steps``, then straight at the goal
         at full speed (stopping on it)."""
         hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
-        cand_hold = getattr(self, "_cand_hold", None)
+        cand_hold = self._cand_hold
         if cand_hold is None or cand_hold.shape[0] != cand.shape[0]:
             cand_hold = np.full(cand.shape[0], self.hold_m)
-        last = int(hs[-1])
-        hold = np.array([float(self.hold_steps(dt, last, h)) for h in cand_hold])[:, None]
+        hold = self.hold_steps(dt, int(hs[-1]), cand_hold)[:, None]
         first = x[None, None, :] + np.minimum(hs[None, :], hold)[..., None] * cand[:, None, :]
         if np.all(hold >= hs[-1]):
             return np.asarray(first, dtype=np.float64)
@@ -725,15 +728,17 @@ class PredictivePlanner(Planner):
         path = self.rollout(x, goal, cand, ts, dt)  # (C, T, 2)
         centre = pos[:, None, :] + ts[None, :, None] * disc_c[:, None, :]  # (N, T, 2)
         rel = path[:, None, :, :] - centre[None]  # (C, N, T, 2)
-        gap = np.hypot(rel[..., 0], rel[..., 1]) - ts[None, None, :] * disc_r[None, :, None]
-        worst = gap.min(axis=-1)  # (C, N)
-        return np.asarray(np.clip((need - worst) / max(need, 1e-9), 0.0, 1.0).sum(axis=-1))
+        return self._violation(np.hypot(rel[..., 0], rel[..., 1]), ts, disc_r, need, cap=1.0)
 
     @staticmethod
-    def _violation(dist: FloatArray, ts: FloatArray, disc_r: FloatArray, need: float) -> FloatArray:
+    def _violation(
+        dist: FloatArray, ts: FloatArray, disc_r: FloatArray, need: float, cap: float | None = None
+    ) -> FloatArray:
+        """Shortfall ``(C,)`` of the clearance against reach discs growing as ``ts r``,
+        per ``need`` and obstacle (at most ``cap`` each), summed over the obstacles."""
         gap = dist - ts[None, None, :] * disc_r[None, :, None]
         worst = gap.min(axis=-1)  # (C, N)
-        return np.asarray(np.clip((need - worst) / max(need, 1e-9), 0.0, None).sum(axis=-1))
+        return np.asarray(np.clip((need - worst) / max(need, 1e-9), 0.0, cap).sum(axis=-1))
 
     # --- local minima --------------------------------------------------------------------
 
