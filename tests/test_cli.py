@@ -129,3 +129,39 @@ def test_console_script_is_installed():
                          text=True, check=True)
     for cmd in ("paper", "run", "predict", "bench", "sweep"):
         assert cmd in res.stdout
+
+
+def test_param_booleans_are_booleans() -> None:
+    """``--param predictive.safety=false`` must switch the ingredient off: ``bool("false")``
+    is ``True``, so the string may never reach the planner."""
+    from probavoid.cli import parse_params
+
+    assert parse_params(["safety=false", "inflate=True", "k=2", "c1=0.5", "mode=gradient"]) == {
+        "safety": False,
+        "inflate": True,
+        "k": 2,
+        "c1": 0.5,
+        "mode": "gradient",
+    }
+
+
+def test_param_false_changes_the_run() -> None:
+    """Switching the safety check off from the command line changes the outcome."""
+    def run(*extra: str) -> dict:
+        result = runner.invoke(
+            app,
+            ["bench", "--suite", "paper", "--pattern", "multi", "--planners", "predictive",
+             "--episodes", "40", "--json", *extra],
+        )  # fmt: skip
+        assert result.exit_code == 0, result.output
+        return json.loads(result.stdout)["planners"]["predictive"]
+
+    on, off = run(), run("--param", "predictive.safety=false")
+    assert off["collision_rate"] > on["collision_rate"]
+
+
+def test_planner_rejects_a_string_switch() -> None:
+    from probavoid.planners import make_planner
+
+    with pytest.raises(ValueError, match="safety: must be true or false, got 'False'"):
+        make_planner("predictive", safety="False")

@@ -86,3 +86,13 @@ def positive_int(value: object, name: str, *, allow_zero: bool = False) -> int:
     if not np.isfinite(v) or v != int(v) or v < bound:
         raise ValueError(f"{name}: must be an integer >= {bound}, got {_short(value)}")
     return int(v)
+
+
+def flag(value: object, name: str) -> bool:
+    """A boolean switch: ``True``/``False`` (or the integers 1/0). Anything else, notably the
+    string ``"False"`` (which ``bool()`` would read as true), is an error naming ``name``."""
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer) and value in (0, 1):
+        return bool(value)
+    raise ValueError(f"{name}: must be true or false, got {_short(value)}")

@@ -77,7 +77,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import positive
+from probavoid._checks import flag, positive
 from probavoid.calibration import CalibratedModel, calibrated_covariance
 from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
 from probavoid.prediction import movement_statistics
@@ -365,23 +365,23 @@ class PredictivePlanner(Planner):
         self.max_samples = int(max_samples)
         self.reach_floor = positive(reach_floor, "reach_floor", allow_zero=True)
         self.unknown_speed = positive(unknown_speed, "unknown_speed", allow_zero=True)
-        self.reach_cap = bool(reach_cap)
+        self.reach_cap = flag(reach_cap, "reach_cap")
         self.reach_margin = positive(reach_margin, "reach_margin", allow_zero=True)
         self.min_speed = positive(min_speed, "min_speed", allow_zero=True)
         self.model = model if model is not None else CalibratedModel()
         if int(window) != window or window < 1:
             raise ValueError(f"window: must be a positive integer, got {window!r}")
         self.window = int(window)
-        self.inflate = bool(inflate)
-        self.lookahead = bool(lookahead)
-        self.time_weight = bool(time_weight)
-        self.calibrated = bool(calibrated)
-        self.adaptive = bool(adaptive)
-        self.bounded = bool(bounded)
-        self.escape = bool(escape)
-        self.speed_modulation = bool(speed_modulation)
-        self.safety = bool(safety)
-        self.pass_behind = bool(pass_behind)
+        self.inflate = flag(inflate, "inflate")
+        self.lookahead = flag(lookahead, "lookahead")
+        self.time_weight = flag(time_weight, "time_weight")
+        self.calibrated = flag(calibrated, "calibrated")
+        self.adaptive = flag(adaptive, "adaptive")
+        self.bounded = flag(bounded, "bounded")
+        self.escape = flag(escape, "escape")
+        self.speed_modulation = flag(speed_modulation, "speed_modulation")
+        self.safety = flag(safety, "safety")
+        self.pass_behind = flag(pass_behind, "pass_behind")
         self._clear_memory()
 
     # --- episode memory ------------------------------------------------------------------
