@@ -191,3 +191,30 @@ def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
     assert pa.simulate(scenario, "predictive", seed=seed, ground_weight=0.0).status == "stuck"
     res = pa.simulate(scenario, "predictive", seed=seed)
     assert res.status == "success" and res.min_clearance > 0
+
+
+@pytest.mark.parametrize("seed", [86, 170, 907])
+def test_recovery_avoids_a_trap(seed: int) -> None:
+    # Dev seeds of `multi`: every step is safe until, one step before the collision, none
+    # is. Keeping a safe second step for every first move of the obstacles avoids it.
+    scenario = pa.paper_scenario("multi")
+    assert pa.simulate(scenario, "predictive", seed=seed).status == "collision"
+    res = pa.simulate(scenario, "predictive", seed=seed, recovery_weight=10.0)
+    assert res.status == "success" and res.min_clearance > 0
+
+
+def test_trapped_is_zero_in_the_open_and_positive_in_a_corner() -> None:
+    p = PredictivePlanner(recovery_weight=1.0)
+    p.reset(EpisodeInfo(robot_radius=0.3, obstacle_radius=0.3, speed=0.5))
+    cand = np.array([[0.0, 0.0], [0.5, 0.0]])
+    need = 0.6 + p.safe_margin
+    # One still obstacle (reach disc radius 0.1) 3 m away: nothing can trap the robot.
+    far = p._trapped(np.zeros(2), cand, np.array([[3.0, 0.0]]), np.zeros((1, 2)),
+                     np.array([0.1]), need, 0.5)  # fmt: skip
+    assert far == pytest.approx([0.0, 0.0])
+    # Four obstacles at 1 m on the axes, each able to move 0.5 m a step: standing still,
+    # any second step of 0.5 m ends 0.5 m or less from the ring at 1 m grown by 0.5 m.
+    ring = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    trapped = p._trapped(np.zeros(2), cand[:1], ring, np.zeros((4, 2)), np.full(4, 0.5),
+                         need, 0.5)  # fmt: skip
+    assert trapped[0] > 0

@@ -248,6 +248,13 @@ class PredictivePlanner(Planner):
         sidesteps rather than retreats into a no-progress episode. Measured on the
         development seeds: ``multi`` stuck 31 -> 7 per 1000 with the crowd and ETH/UCY
         suites unchanged; ``ground_m < 0.4`` adds a collision in ``crowds_zara01``.
+    recovery_weight : a look-ahead of the safety check (:meth:`_trapped`): a first step
+        after which, for some first move of an obstacle, no second step is safe costs
+        ``recovery_weight`` times the shortfall. 0 (default) is off. It trades collisions
+        for ``stuck`` (a robot that keeps a way out backs off, and backing off is no
+        progress): ``multi``, development seeds 0-499, collisions / stuck 10 / 6 at 0,
+        7 / 9 at 1, 5 / 16 at 3, 2 / 24 at 10; ``biwi_eth`` collisions 1 -> 2 of 28 at
+        10. A dial for a deployment that prefers stopping to touching.
     urgency_s : when > 0, ``end_weight`` and ``ground_weight`` are scaled by the time
         without progress per ``urgency_s`` (at most 1); 0 (default): full weight always.
     model : the calibrated region model (default: the fitted values).
@@ -264,7 +271,7 @@ class PredictivePlanner(Planner):
         "reach_cap", "reach_margin", "min_speed", "end_weight", "reach_steps", "reach_weight",
         "ground_weight", "ground_m", "urgency_s", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
-        "escape", "speed_modulation", "safety", "pass_behind",
+        "escape", "speed_modulation", "safety", "pass_behind", "recovery_weight",
     )  # fmt: skip
 
     def __init__(
@@ -316,6 +323,7 @@ class PredictivePlanner(Planner):
         speed_modulation: bool = True,
         safety: bool = True,
         pass_behind: bool = True,
+        recovery_weight: float = 0.0,
     ) -> None:
         super().__init__()
         self.horizon_m = positive(horizon_m, "horizon_m")
@@ -381,6 +389,7 @@ class PredictivePlanner(Planner):
         self.escape = flag(escape, "escape")
         self.speed_modulation = flag(speed_modulation, "speed_modulation")
         self.safety = flag(safety, "safety")
+        self.recovery_weight = positive(recovery_weight, "recovery_weight", allow_zero=True)
         self.pass_behind = flag(pass_behind, "pass_behind")
         self._clear_memory()
 
@@ -548,8 +557,9 @@ class PredictivePlanner(Planner):
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
         viol = np.zeros(cand.shape[0])
+        trap = np.zeros(cand.shape[0])
         if histories:
-            rep, viol = self._repulsion(x, goal, cand, histories, dt)
+            rep, viol, trap = self._repulsion(x, goal, cand, histories, dt)
         if self._choose_side_now:
             self._escape_side = self._freer_side(x, goal, cand, rep)
             self._choose_side_now = False
@@ -566,6 +576,7 @@ class PredictivePlanner(Planner):
             cost = cost + self.smooth * np.hypot(*(cand - self._prev_step).T) / max(reach, 1e-12)
         if self.safety:
             cost = cost + np.where(viol > 0, _VIOLATION * (1.0 + viol), 0.0)
+            cost = cost + self.recovery_weight * trap
         best = int(np.argmin(cost))
         step = cand[best]
         self._prev_step = step.copy()
@@ -660,8 +671,9 @@ class PredictivePlanner(Planner):
         cand: FloatArray,
         histories: list[FloatArray],
         dt: float,
-    ) -> tuple[FloatArray, FloatArray]:
-        """Summed bounded repulsion ``(C,)`` and first-step safety violation ``(C,)``."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Summed bounded repulsion ``(C,)``, first-step safety violation ``(C,)`` and the
+        violation of the best second step after it ``(C,)`` (0 unless ``recovery_weight``)."""
         info = self.info
         hs = self.horizon_samples(self.horizon_steps(dt))
         pos, vel, cov, _, disc_c, disc_r = self.obstacle_regions(histories, hs, dt)
@@ -702,11 +714,71 @@ class PredictivePlanner(Planner):
         dist = np.hypot(sweep[..., 0], sweep[..., 1])
         need = r_sum + self.safe_margin
         viol = self._violation(dist, ts, disc_r, need)
+        trap = np.zeros(cand.shape[0])
+        if self.recovery_weight > 0 and self.safety:
+            trap = self._trapped(x, cand, pos, disc_c, disc_r, need, info.speed * dt)
         if self.reach_steps > 1 and self.reach_weight > 0:
             rep = rep + (self.reach_weight / self.gain if self.gain > 0 else 0.0) * self._cone(
                 x, goal, cand, pos, disc_c, disc_r, need, dt
             )
-        return rep, viol
+        return rep, viol, trap
+
+    def _trapped(
+        self,
+        x: FloatArray,
+        cand: FloatArray,
+        pos: FloatArray,
+        disc_c: FloatArray,
+        disc_r: FloatArray,
+        need: float,
+        reach: float,
+    ) -> FloatArray:
+        """Violation ``(C,)`` of the *best* second step after each candidate, worst case.
+
+        A first step that is safe itself can still walk into a trap: three obstacles
+        closing in, none of them a collision yet, and one step later no step is safe.
+        After the first step ``delta_c`` the obstacle has made its first move ``o1``
+        (seen before the second step is chosen): the centre of its reach disc or one of
+        8 points on its rim, one obstacle at a time unlucky, the others at their centre.
+        For each such outcome the robot must have a second step (the fan's directions and
+        speeds, or standing still) that keeps both radii plus ``safe_margin`` from the
+        next reach disc, centre ``o1 + t c``, radius ``t r``, swept over ``t in [0, 1]``.
+        The result is the shortfall of the best second step under the worst outcome
+        (``_violation``'s units); 0 where a way on is left whatever the obstacles do.
+
+        Cost ``(C K M S T)``: about 20 times the rest of the planner with 3 obstacles
+        near, which is why it is off by default."""
+        n_c = cand.shape[0]
+        rel0 = x[None, :] - pos
+        # Only obstacles whose two-step reach can meet the robot's two-step reach count.
+        near = np.hypot(*rel0.T) - np.hypot(*(2.0 * disc_c).T) - 2.0 * disc_r <= 2.0 * reach + need
+        if not np.any(near):
+            return np.zeros(n_c)
+        p, c, r = pos[near], disc_c[near], disc_r[near]
+        ang = 2.0 * np.pi * np.arange(self.headings) / self.headings
+        unit = np.stack([np.cos(ang), np.sin(ang)], -1)
+        fracs = self.speeds if self.speed_modulation else (1.0,)
+        fan = np.concatenate([unit * (reach * f) for f in fracs] + [np.zeros((1, 2))], axis=0)
+        ts = np.arange(0, self.substeps + 1, dtype=np.float64) / self.substeps  # (T,)
+        # The first move the obstacle makes, seen before the second step is chosen: the
+        # centre of its reach disc and 8 points of its rim. One obstacle at a time is
+        # unlucky (the rim), the others make their mean move (the centre).
+        ang_s = 2.0 * np.pi * np.arange(8) / 8
+        rim = np.concatenate([np.zeros((1, 2)), np.stack([np.cos(ang_s), np.sin(ang_s)], -1)])
+        o1 = (p + c)[:, None, :] + r[:, None, None] * rim[None]  # (M, S, 2)
+        # robot x + delta_c + t f against obstacle o1 + t c, radius t r: (C, K, M, S, T)
+        x1 = x[None, :] + cand  # (C, 2)
+        rel_a = x1[:, None, None, :] - o1[None]  # (C, M, S, 2)
+        rel_b = fan[:, None, None, :] * ts[None, None, :, None] - (
+            ts[None, :, None] * c[:, None, :]
+        )[None]  # (K, M, T, 2)
+        rel = rel_a[:, None, :, :, None, :] + rel_b[None, :, :, None, :, :]
+        gap = np.hypot(rel[..., 0], rel[..., 1]) - ts * r[None, None, :, None, None]
+        worst = gap.min(axis=-1)  # (C, K, M, S)
+        short = np.clip((need - worst) / max(need, 1e-9), 0.0, None)
+        mean_case = short[..., 0]  # (C, K, M)
+        total = mean_case.sum(axis=-1)[..., None, None] - mean_case[..., None] + short
+        return np.asarray(total.min(axis=1).max(axis=(-2, -1)), dtype=np.float64)
 
     def _cone(
         self,
