@@ -77,3 +77,8 @@ def test_sweep_on_two_dask_workers_equals_the_serial_run():
     assert [(r["c2"], r["k"]) for r in table] == [(0.0035, 1.0), (0.0035, 3.0), (0.03, 1.0),
                                                  (0.03, 3.0)]
     assert all(r["episodes"] == 4 for r in table)
+
+
+def test_parse_grid_reads_booleans() -> None:
+    # bool("false") is True: a string must never reach a planner's switch.
+    assert parse_grid(["safety=true,False", "k=1,2.5"]) == {"safety": [True, False], "k": [1, 2.5]}

@@ -96,3 +96,19 @@ def flag(value: object, name: str) -> bool:
     if isinstance(value, int | np.integer) and value in (0, 1):
         return bool(value)
     raise ValueError(f"{name}: must be true or false, got {_short(value)}")
+
+
+def parse_scalar(raw: str) -> int | float | bool | str:
+    """A command-line value: ``true``/``false`` (any case) are booleans, then an int, then
+    a float, else the string itself (``"gradient"``)."""
+    text = raw.strip()
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text

@@ -110,22 +110,14 @@ def _print_json(obj: Any) -> None:
 def parse_params(items: list[str] | None) -> dict[str, Any]:
     """``["c1=0.02", "repulsion=gradient", "safety=false"]`` -> ``{"c1": 0.02, "repulsion":
     "gradient", "safety": False}`` (``true``/``false`` in any case are booleans)."""
+    from probavoid._checks import parse_scalar
+
     params: dict[str, Any] = {}
     for item in items or []:
         name, sep, raw = item.partition("=")
         if not sep or not name:
             raise UsageError(f"--param: expected NAME=VALUE, got {item!r}")
-        value: Any
-        if raw.strip().lower() in ("true", "false"):
-            params[name.strip()] = raw.strip().lower() == "true"
-            continue
-        try:
-            value = int(raw)
-        except ValueError:
-            try:
-                value = float(raw)
-            except ValueError:
-                value = raw
+        value: Any = parse_scalar(raw)
         if isinstance(value, float) and not math.isfinite(value):
             raise UsageError(f"--param {name}: must be finite, got {raw!r}")
         params[name.strip()] = value

@@ -19,6 +19,7 @@ from typing import Any
 
 import pandas as pd
 
+from probavoid._checks import parse_scalar
 from probavoid.bench import run_bench, suite_episodes, summarize
 from probavoid.planners.base import make_planner
 
@@ -26,7 +27,8 @@ __all__ = ["parse_grid", "grid_points", "run_sweep", "sweep_table"]
 
 
 def parse_grid(items: Sequence[str]) -> dict[str, list[Any]]:
-    """``["c1=0.01,0.02", "k=1,2"]`` -> ``{"c1": [0.01, 0.02], "k": [1, 2]}``."""
+    """``["c1=0.01,0.02", "k=1,2", "safety=true,false"]`` -> ``{"c1": [0.01, 0.02], "k":
+    [1, 2], "safety": [True, False]}``."""
     grid: dict[str, list[Any]] = {}
     for item in items:
         name, sep, raw = item.partition("=")
@@ -40,15 +42,7 @@ def parse_grid(items: Sequence[str]) -> dict[str, list[Any]]:
             tok = tok.strip()
             if not tok:
                 raise ValueError(f"--grid {name}: empty value in {raw!r}")
-            value: Any
-            try:
-                value = int(tok)
-            except ValueError:
-                try:
-                    value = float(tok)
-                except ValueError:
-                    value = tok
-            values.append(value)
+            values.append(parse_scalar(tok))
         grid[name] = values
     if not grid:
         raise ValueError("--grid: give at least one NAME=V1,V2,...")
