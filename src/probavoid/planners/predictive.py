@@ -523,16 +523,21 @@ class PredictivePlanner(Planner):
 
     # --- one step ------------------------------------------------------------------------
 
+    def _fan(self, base: float, reach: float) -> FloatArray:
+        """The moving steps ``(headings * speeds, 2)``: ``headings`` directions from angle
+        ``base`` (radians), each at the speed fractions ``speeds`` of ``reach``."""
+        ang = base + 2.0 * np.pi * np.arange(self.headings) / self.headings
+        unit = np.stack([np.cos(ang), np.sin(ang)], -1)
+        fracs = self.speeds if self.speed_modulation else (1.0,)
+        return np.concatenate([unit * (reach * f) for f in fracs], axis=0)
+
     def candidates(self, x: FloatArray, goal: FloatArray, reach: float) -> FloatArray:
         """Candidate steps ``(C, 2)``: ``headings`` directions (the goal's first) × speeds,
         standing still (with speed modulation) and the goal itself when within reach."""
         to_goal = goal - x
         dist = float(np.hypot(*to_goal))
         base = math.atan2(to_goal[1], to_goal[0]) if dist > 0 else 0.0
-        ang = base + 2.0 * np.pi * np.arange(self.headings) / self.headings
-        unit = np.stack([np.cos(ang), np.sin(ang)], -1)
-        fracs = self.speeds if self.speed_modulation else (1.0,)
-        moving = np.concatenate([unit * (reach * f) for f in fracs], axis=0)
+        moving = self._fan(base, reach)
         steps = [moving]
         holds = [np.full(moving.shape[0], self.hold_m)]
         for extra in self.holds[1:]:
@@ -755,10 +760,7 @@ class PredictivePlanner(Planner):
         if not np.any(near):
             return np.zeros(n_c)
         p, c, r = pos[near], disc_c[near], disc_r[near]
-        ang = 2.0 * np.pi * np.arange(self.headings) / self.headings
-        unit = np.stack([np.cos(ang), np.sin(ang)], -1)
-        fracs = self.speeds if self.speed_modulation else (1.0,)
-        fan = np.concatenate([unit * (reach * f) for f in fracs] + [np.zeros((1, 2))], axis=0)
+        fan = np.concatenate([self._fan(0.0, reach), np.zeros((1, 2))], axis=0)
         ts = np.arange(0, self.substeps + 1, dtype=np.float64) / self.substeps  # (T,)
         # The first move the obstacle makes, seen before the second step is chosen: the
         # centre of its reach disc and 8 points of its rim. One obstacle at a time is
