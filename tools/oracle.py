@@ -19,7 +19,16 @@ import argparse
 
 import numpy as np
 
-from probavoid.scenarios.paper import DT, GOAL, MAX_STEPS, RADIUS, SPEED, START, paper_tracks
+from probavoid.scenarios.paper import (
+    DT,
+    GOAL,
+    MAX_STEPS,
+    PATTERNS,
+    RADIUS,
+    SPEED,
+    START,
+    paper_tracks,
+)
 from probavoid.sim.collision import swept_min_distance
 
 
@@ -52,13 +61,35 @@ def first_arrival(positions: np.ndarray, res: float = 0.1, pad: float = 4.0) -> 
     return None
 
 
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(s) for s in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
+    if any(s < 0 for s in seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
+    return seeds
+
+
+def _resolution(text: str) -> float:
+    try:
+        res = float(text)
+    except ValueError:
+        res = float("nan")
+    if not 0.01 <= res <= SPEED * DT:
+        raise argparse.ArgumentTypeError(f"expected metres in [0.01, {SPEED * DT}], got {text!r}")
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--pattern", default="multi")
-    ap.add_argument("--seeds", required=True, help="comma-separated seeds")
-    ap.add_argument("--res", type=float, default=0.1, help="grid resolution, metres")
+    ap.add_argument("--pattern", default="multi", choices=PATTERNS)
+    ap.add_argument("--seeds", required=True, type=_seeds, help="comma-separated seeds")
+    ap.add_argument("--res", type=_resolution, default=0.1, help="grid resolution, metres")
     args = ap.parse_args()
-    for seed in (int(s) for s in args.seeds.split(",")):
+    for seed in args.seeds:
         steps = first_arrival(paper_tracks(args.pattern, seed).positions, args.res)
         verdict = f"feasible, goal in {steps} steps" if steps else "infeasible on the grid"
         print(f"{args.pattern} seed {seed}: {verdict}", flush=True)
