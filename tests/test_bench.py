@@ -39,6 +39,22 @@ def test_summary_of_hand_made_episodes():
     assert difficulty(df) == pytest.approx(0.5)
 
 
+def test_first_sight_rate_counts_flagged_collisions_and_tolerates_old_rows():
+    rows = [
+        _row("a", 0, "collision", 3.0, 3.0, -0.1, 1, 12),
+        _row("a", 1, "collision", 3.0, 3.0, -0.1, 1, 12),
+        _row("a", 2, "success", 10.0, 10.0, 0.5, 0, 40),
+    ]
+    # Rows written before the column existed (a resumed run) have no value: not counted.
+    for row, flag in zip(rows, (True, False), strict=False):
+        row["collision_at_first_sight"] = flag
+    s = summarize(pd.DataFrame(rows))["a"]
+    assert s["collision_rate"] == pytest.approx(2 / 3)
+    assert s["first_sight_collision_rate"] == pytest.approx(1 / 3)
+    old = summarize(pd.DataFrame([_row("a", 0, "collision", 3.0, 3.0, -0.1, 1, 12)]))["a"]
+    assert old["first_sight_collision_rate"] == 0.0
+
+
 def test_run_bench_shares_the_obstacle_motion_across_planners():
     specs = suite_episodes("paper", 3, 0, "random")
     df = run_bench(specs, ["straight", "paper"])

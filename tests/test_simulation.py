@@ -152,3 +152,42 @@ def test_paper_planner_point_robot_avoids_in_random_heading_more_than_straight()
     d_paper = np.mean([pa.simulate(sc, "paper", seed=s).min_distance for s in seeds])
     d_straight = np.mean([pa.simulate(sc, "straight", seed=s).min_distance for s in seeds])
     assert d_paper >= d_straight
+
+
+def _appearing_scenario(first_seen: int) -> Scenario:
+    # The robot drives straight along y = 0 at 0.5 m per step (it is at x = 1.5 after
+    # step 3). A still obstacle at (1.5, 0) appears at sample ``first_seen`` and stays;
+    # a second one, far away, is there all the time.
+    def tracks(seed: int) -> ObstacleTracks:
+        pos = np.zeros((11, 2, 2))
+        pos[:, 0] = [1.5, 0.0]
+        pos[:, 1] = [50.0, 50.0]
+        present = np.ones((11, 2), bool)
+        present[:first_seen, 0] = False
+        return ObstacleTracks(pos, present, np.array([0.1, 0.1]))
+
+    return Scenario("appear", np.array([0.0, 0.0]), np.array([5.0, 0.0]), tracks,
+                    robot_radius=0.1, robot_speed=0.5, dt=1.0, max_steps=10)
+
+
+@pytest.mark.parametrize(
+    ("first_seen", "first_sight"),
+    [
+        (3, True),  # enters on the robot: never seen when step 3 was planned
+        (2, True),  # seen once (sample 2): no velocity yet
+        (1, False),  # seen at samples 1 and 2: its velocity was known
+        (0, False),  # there from the start
+    ],
+)
+def test_a_collision_is_at_first_sight_only_with_an_obstacle_seen_under_two_times(
+    first_seen: int, first_sight: bool
+) -> None:
+    # Both radii 0.2 m: at step 2 the robot is 0.5 m short of the obstacle, at step 3 on it.
+    r = pa.simulate(_appearing_scenario(first_seen), "straight", seed=0)
+    assert r.status == "collision" and r.first_collision_step == 3
+    assert r.collision_at_first_sight is first_sight
+
+
+def test_no_collision_is_not_at_first_sight() -> None:
+    r = pa.simulate(pa.paper_scenario("linear"), "predictive", seed=0)
+    assert r.status == "success" and r.collision_at_first_sight is False

@@ -216,14 +216,18 @@ def suites_section(paper_seeds: int, crowd_episodes: int, dense_episodes: int = 
               "replaced pedestrian's own recorded path, scored the same way: the floor to "
               "judge a planner against.", ""]
     lines += _table(d["planners"], "human")
-    lines += ["", "Collision rate per scene:", "",
-              "| scene | episodes | difficulty | human | paper | predictive | orca |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines += ["", "Collision rate per scene (*at first sight*: of `predictive`'s collisions, "
+              "those with a pedestrian it had seen fewer than two times, whose velocity it "
+              "could not know — `first_sight_collision_rate` in the JSON):", "",
+              "| scene | episodes | difficulty | human | paper | predictive | at first sight "
+              "| orca |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for g, gd in d["groups"].items():
         p = gd["planners"]
         lines.append(f"| {g} | {p['human']['episodes']} | {gd['difficulty']:.3f} | "
                      f"{p['human']['collision_rate']:.3f} | {p['paper']['collision_rate']:.3f} | "
                      f"{p['predictive']['collision_rate']:.3f} | "
+                     f"{p['predictive']['first_sight_collision_rate']:.3f} | "
                      f"{p['orca']['collision_rate']:.3f} |")
     return "\n".join(lines)
 

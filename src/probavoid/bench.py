@@ -47,6 +47,7 @@ SUMMARY_KEYS = (
     "episodes",
     "success_rate",
     "collision_rate",
+    "first_sight_collision_rate",
     "timeout_rate",
     "stuck_rate",
     "mean_time_s",
@@ -133,6 +134,7 @@ def row_of(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
         "group": spec.group,
         **m,
         "success": result.success,
+        "collision_at_first_sight": result.collision_at_first_sight,
         "discomfort_steps": disc,
         "n_steps": result.steps,
     }
@@ -233,6 +235,13 @@ def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[
         entry: dict[str, Any] = {"episodes": int(len(d))}
         for status in STATUSES:
             entry[f"{status}_rate"] = float((d["status"] == status).mean())
+            if status == "collision":
+                # Of those, with an obstacle seen fewer than two times (rows written
+                # before the column existed count as not).
+                first = d["collision_at_first_sight"] if "collision_at_first_sight" in d else None
+                entry["first_sight_collision_rate"] = (
+                    float(first.eq(True).mean()) if first is not None else 0.0
+                )
         entry["mean_time_s"] = _mean(ok["time_s"])
         entry["mean_path_length"] = _mean(ok["path_length"])
         entry["mean_min_clearance"] = _mean(d["min_clearance"])

@@ -93,6 +93,24 @@ class EpisodeResult:
     def success(self) -> bool:
         return self.status == "success"
 
+    @property
+    def collision_at_first_sight(self) -> bool:
+        """Whether the first collision was with an obstacle the robot had seen fewer than
+        two times when it planned that step: no velocity to predict with. In a replay
+        that is a pedestrian entering the scene on (or next to) the robot, which no
+        planner that reacts to what it sees can avoid. False without a collision.
+
+        The obstacle collided with is the one of least clearance over that step, swept
+        as the engine measures it."""
+        s = -1 if self.first_collision_step is None else self.first_collision_step
+        tr = self.tracks
+        return bool(
+            first_sight_collisions(
+                self.robot[None], tr.positions[None], tr.present[None], tr.radius[None],
+                np.array([s]),
+            )[0]
+        )  # fmt: skip
+
     def metrics(self) -> dict[str, Any]:
         """The scalar metrics as plain Python values (the CLI's ``--json`` object)."""
         return {
@@ -111,6 +129,37 @@ class EpisodeResult:
             "mean_discomfort_clearance": self.mean_discomfort_clearance,
             "first_collision_step": self.first_collision_step,
         }
+
+
+def first_sight_collisions(
+    robot: FloatArray,
+    positions: FloatArray,
+    present: NDArray[np.bool_],
+    radii: FloatArray,
+    first: NDArray[np.int64],
+) -> NDArray[np.bool_]:
+    """``(E,)``: whether each episode's first collision (step ``first``, -1 for none) was
+    with an obstacle seen fewer than two times when that step was planned (see
+    :attr:`EpisodeResult.collision_at_first_sight`). ``robot (E, >s, 2)``, ``positions
+    (E, >s, N, 2)``, ``present (E, >s, N)``, ``radii (E, N)`` (the robot's radius may be
+    added: it does not change which obstacle is nearest)."""
+    out = np.zeros(first.shape[0], dtype=bool)
+    e = np.flatnonzero(first >= 1)
+    if e.size == 0:
+        return out
+    s = first[e]
+    now, before = present[e, s], present[e, s - 1]  # (Ec, N)
+    b0, b1 = positions[e, s - 1], positions[e, s]  # (Ec, N, 2)
+    a0, a1 = robot[e, s - 1][:, None, :], robot[e, s][:, None, :]
+    swept = swept_min_distance(a0, a1, b0, b1)
+    end = np.hypot(*np.moveaxis(b1 - a1, -1, 0))
+    clearance = np.where(now, np.where(before, swept, end) - radii[e], np.inf)
+    j = np.argmin(clearance, axis=1)
+    hit = np.isfinite(clearance[np.arange(e.size), j])
+    seen_1 = before[np.arange(e.size), j]
+    seen_2 = (s >= 2) & present[e, np.maximum(s - 2, 0), j]
+    out[e] = hit & ~(seen_1 & seen_2)
+    return out
 
 
 def observe_histories(
@@ -608,6 +657,7 @@ class StudySummary:
     steps: int = 0
     obstacle_steps: int = 0
     discomfort_steps: int = 0
+    first_sight: int = 0
     _time_sum: float = 0.0
     _path_sum: float = 0.0
     _clear_sum: float = 0.0
@@ -631,6 +681,11 @@ class StudySummary:
         moves = np.diff(batch.robot, axis=1)
         lengths = np.where(alive, np.linalg.norm(np.nan_to_num(moves), axis=-1), 0.0)
         self._path_sum += float(lengths.sum(axis=1)[ok].sum())
+        self.first_sight += int(
+            first_sight_collisions(
+                batch.robot, batch.positions, batch.present, batch.radii, batch.first_collision
+            ).sum()
+        )
         finite = np.isfinite(batch.min_clearance)
         self._clear_sum += float(batch.min_clearance[finite].sum())
         self._clear_n += int(finite.sum())
@@ -643,7 +698,12 @@ class StudySummary:
         ok = self.counts["success"]
         return {
             "episodes": self.episodes,
-            **{f"{s}_rate": self.rate(s) for s in STATUSES},
+            "success_rate": self.rate("success"),
+            "collision_rate": self.rate("collision"),
+            "first_sight_collision_rate": (
+                self.first_sight / self.episodes if self.episodes else 0.0
+            ),
+            **{f"{s}_rate": self.rate(s) for s in STATUSES[2:]},
             "mean_time_s": self._time_sum / ok if ok else None,
             "mean_path_length": self._path_sum / ok if ok else None,
             "mean_min_clearance": self._clear_sum / self._clear_n if self._clear_n else None,
