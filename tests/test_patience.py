@@ -12,10 +12,10 @@ from patience import rerun  # noqa: E402
 
 
 def test_a_stuck_development_episode_is_a_slow_detour() -> None:
-    # multi seed 102 (development): cut short as stuck at the suite's 10 s limit, it
+    # multi seed 189 (development): cut short as stuck at the suite's 10 s limit, it
     # reaches the goal when allowed 40 s without progress, well inside the 100 steps.
-    (short,) = rerun("multi", [102], 10.0)
-    (long,) = rerun("multi", [102], 40.0)
+    (short,) = rerun("multi", [189], 10.0)
+    (long,) = rerun("multi", [189], 40.0)
     assert short.status == "stuck"
     assert long.status == "success"
     assert short.steps < long.steps < 100

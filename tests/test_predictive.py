@@ -172,6 +172,37 @@ def test_several_holds_give_one_candidate_set_per_hold() -> None:
         PredictivePlanner(hold_m="1,-2")
 
 
+def _planned_holds(obstacle: list[float], **params: object) -> set[float]:
+    p = PredictivePlanner(speeds=(1.0,), **params)  # type: ignore[arg-type]
+    p.reset(EpisodeInfo())
+    still = np.tile(np.asarray(obstacle, dtype=float), (5, 1))
+    p.plan(np.zeros(2), np.array([10.0, 0.0]), [still], 1.0)
+    assert p._cand_hold is not None
+    return set(np.round(p._cand_hold, 6).tolist())
+
+
+def test_far_holds_join_the_candidates_only_while_every_obstacle_is_far() -> None:
+    # Default far_hold_m (2, 3 m) beyond far_m = 4 m: an obstacle 4.5 m away leaves room,
+    # one 3.5 m away does not (centre distances).
+    assert _planned_holds([0.0, 4.5]) == {1.0, 2.0, 3.0}
+    assert _planned_holds([0.0, 3.5]) == {1.0}
+    assert _planned_holds([0.0, 4.5], far_hold_m="") == {1.0}
+    assert _planned_holds([0.0, 4.5], far_m=5.0) == {1.0}
+    with pytest.raises(ValueError, match="far_hold_m"):
+        PredictivePlanner(far_hold_m="2,x")
+
+
+@pytest.mark.parametrize("seed", [86, 236, 364])
+def test_far_holds_turn_a_crossing_collision_into_a_success(seed: int) -> None:
+    # Dev seeds of `multi`: with short holds only, the robot keeps to the diagonal and is
+    # caught where the three obstacles meet; committing to a way round while they are
+    # still far avoids them.
+    scenario = pa.paper_scenario("multi")
+    assert pa.simulate(scenario, "predictive", seed=seed, far_hold_m="").status == "collision"
+    res = pa.simulate(scenario, "predictive", seed=seed)
+    assert res.status == "success" and res.min_clearance > 0
+
+
 def test_end_weight_scores_the_whole_rollout() -> None:
     p = PredictivePlanner(hold_m=3.0)
     p.reset(EpisodeInfo())
@@ -187,9 +218,14 @@ def test_end_weight_scores_the_whole_rollout() -> None:
 def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
     # Three erratic obstacles converge at the crossing (dev seeds of `multi`): backing away
     # from them runs out the 10 s progress clock; giving way by at most ground_m does not.
+    # Measured with the short holds only (far_hold_m off), as the term was developed.
     scenario = pa.paper_scenario("multi")
-    assert pa.simulate(scenario, "predictive", seed=seed, ground_weight=0.0).status == "stuck"
-    res = pa.simulate(scenario, "predictive", seed=seed)
+    short = {"far_hold_m": ""}
+    assert (
+        pa.simulate(scenario, "predictive", seed=seed, ground_weight=0.0, **short).status
+        == "stuck"
+    )
+    res = pa.simulate(scenario, "predictive", seed=seed, **short)
     assert res.status == "success" and res.min_clearance > 0
 
 
@@ -197,9 +233,11 @@ def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
 def test_recovery_avoids_a_trap(seed: int) -> None:
     # Dev seeds of `multi`: every step is safe until, one step before the collision, none
     # is. Keeping a safe second step for every first move of the obstacles avoids it.
+    # Measured with the short holds only (far_hold_m off), as the check was developed.
     scenario = pa.paper_scenario("multi")
-    assert pa.simulate(scenario, "predictive", seed=seed).status == "collision"
-    res = pa.simulate(scenario, "predictive", seed=seed, recovery_weight=10.0)
+    short = {"far_hold_m": ""}
+    assert pa.simulate(scenario, "predictive", seed=seed, **short).status == "collision"
+    res = pa.simulate(scenario, "predictive", seed=seed, recovery_weight=10.0, **short)
     assert res.status == "success" and res.min_clearance > 0
 
 

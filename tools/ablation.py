@@ -34,6 +34,7 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("- adaptive drift model (always eq 1)", {"adaptive": False}),
     ("- passing behind (no forward capsule)", {"pass_behind": False}),
     ("- not losing ground", {"ground_weight": 0.0}),
+    ("- far holds (short holds only)", {"far_hold_m": ""}),
 ]
 
 

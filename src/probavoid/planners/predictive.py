@@ -248,6 +248,14 @@ class PredictivePlanner(Planner):
         sidesteps rather than retreats into a no-progress episode. Measured on the
         development seeds: ``multi`` stuck 31 -> 7 per 1000 with the crowd and ETH/UCY
         suites unchanged; ``ground_m < 0.4`` adds a collision in ``crowds_zara01``.
+    far_hold_m, far_m : longer commitments while there is room: when every obstacle is
+        farther than ``far_m`` metres (centre to centre), the candidate directions are
+        also rolled out held for each of ``far_hold_m`` (metres; ``()`` or ``""``: off),
+        so the robot picks its way round a crossing early, while it still can, and dodges
+        with the short ``hold_m`` once obstacles are near. Measured on the development
+        seeds of ``multi`` (0-1999), collisions / stuck 22 / 20 without, 7 / 13 with
+        ``2,3`` and 4 m; always on (``hold_m=1,2,3``) gives 3 / 29 there but collides
+        more on ETH/UCY.
     recovery_weight : a look-ahead of the safety check (:meth:`_trapped`): a first step
         after which, for some first move of an obstacle, no second step is safe costs
         ``recovery_weight`` times the shortfall. 0 (default) is off. It trades collisions
@@ -272,6 +280,7 @@ class PredictivePlanner(Planner):
         "ground_weight", "ground_m", "urgency_s", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind", "recovery_weight",
+        "far_hold_m", "far_m",
     )  # fmt: skip
 
     def __init__(
@@ -324,6 +333,8 @@ class PredictivePlanner(Planner):
         safety: bool = True,
         pass_behind: bool = True,
         recovery_weight: float = 0.0,
+        far_hold_m: float | tuple[float, ...] | list[float] | str = (2.0, 3.0),
+        far_m: float = 4.0,
     ) -> None:
         super().__init__()
         self.horizon_m = positive(horizon_m, "horizon_m")
@@ -391,6 +402,12 @@ class PredictivePlanner(Planner):
         self.safety = flag(safety, "safety")
         self.recovery_weight = positive(recovery_weight, "recovery_weight", allow_zero=True)
         self.pass_behind = flag(pass_behind, "pass_behind")
+        off = far_hold_m is None or (
+            far_hold_m.strip() == "" if isinstance(far_hold_m, str) else far_hold_m in ((), [])
+        )
+        self.far_holds = () if off else _parse_holds(far_hold_m, "far_hold_m")
+        self.far_hold_m = self.far_holds
+        self.far_m = positive(far_m, "far_m", allow_zero=True)
         self._clear_memory()
 
     # --- episode memory ------------------------------------------------------------------
@@ -407,6 +424,7 @@ class PredictivePlanner(Planner):
         self._prev_step = np.zeros(2)
         self._trail: list[tuple[float, FloatArray]] = []
         self._cand_hold: FloatArray | None = None
+        self._room = False
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
@@ -540,7 +558,8 @@ class PredictivePlanner(Planner):
         moving = self._fan(base, reach)
         steps = [moving]
         holds = [np.full(moving.shape[0], self.hold_m)]
-        for extra in self.holds[1:]:
+        extras = self.holds[1:] + (self.far_holds if self._room else ())
+        for extra in extras:
             steps.append(moving)
             holds.append(np.full(moving.shape[0], extra))
         if self.speed_modulation:
@@ -559,6 +578,10 @@ class PredictivePlanner(Planner):
         reach = info.speed * dt
         dist_goal = float(np.hypot(*(goal - x)))
         self._track_progress(x, dist_goal, dt, _static_scene(x, histories, dt))
+        # Room to commit: every obstacle farther than far_m.
+        self._room = bool(self.far_holds) and all(
+            float(np.hypot(*(h[-1] - x))) > self.far_m for h in histories
+        )
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
         viol = np.zeros(cand.shape[0])
@@ -904,18 +927,20 @@ def _static_scene(x: FloatArray, histories: list[FloatArray], dt: float) -> bool
     return True
 
 
-def _parse_holds(holds: float | tuple[float, ...] | list[float] | str) -> tuple[float, ...]:
+def _parse_holds(
+    holds: float | tuple[float, ...] | list[float] | str, name: str = "hold_m"
+) -> tuple[float, ...]:
     if isinstance(holds, str):
         try:
             values = tuple(float(h) for h in holds.replace(";", ",").split(",") if h.strip())
         except ValueError as exc:
-            raise ValueError(f"hold_m: expected numbers, got {holds!r}") from exc
+            raise ValueError(f"{name}: expected numbers, got {holds!r}") from exc
     elif isinstance(holds, (tuple, list)):
         values = tuple(float(h) for h in holds)
     else:
         values = (float(holds),)
     if not values or any(not (h > 0) or not math.isfinite(h) for h in values):
-        raise ValueError(f"hold_m: each must be finite and > 0, got {holds!r}")
+        raise ValueError(f"{name}: each must be finite and > 0, got {holds!r}")
     return values
 
 
