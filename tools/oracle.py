@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from _args import seeds
 
 from probavoid.scenarios.paper import (
     DT,
@@ -61,18 +62,6 @@ def first_arrival(positions: np.ndarray, res: float = 0.1, pad: float = 4.0) -> 
     return None
 
 
-def _seeds(text: str) -> list[int]:
-    try:
-        seeds = [int(s) for s in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from None
-    if any(s < 0 for s in seeds):
-        raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
-    return seeds
-
-
 def _resolution(text: str) -> float:
     try:
         res = float(text)
@@ -86,7 +75,7 @@ def _resolution(text: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pattern", default="multi", choices=PATTERNS)
-    ap.add_argument("--seeds", required=True, type=_seeds, help="comma-separated seeds")
+    ap.add_argument("--seeds", required=True, type=seeds, help="comma-separated seeds")
     ap.add_argument("--res", type=_resolution, default=0.1, help="grid resolution, metres")
     args = ap.parse_args()
     for seed in args.seeds:

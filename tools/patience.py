@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from _args import seeds
+
 from probavoid.scenarios.paper import PATTERNS, paper_scenario
 from probavoid.sim.batch import EpisodeResult, simulate_batch
 
@@ -25,18 +27,6 @@ def rerun(
     """The episodes of ``seeds`` with the no-progress limit raised to ``stuck_s`` seconds."""
     scenario = dataclasses.replace(paper_scenario(pattern), stuck_time_s=stuck_s)
     return simulate_batch(scenario, planner, seeds)
-
-
-def _seeds(text: str) -> list[int]:
-    try:
-        seeds = [int(s) for s in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from None
-    if any(s < 0 for s in seeds):
-        raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
-    return seeds
 
 
 def _seconds(text: str) -> float:
@@ -52,7 +42,7 @@ def _seconds(text: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pattern", default="multi", choices=PATTERNS)
-    ap.add_argument("--seeds", required=True, type=_seeds, help="comma-separated seeds")
+    ap.add_argument("--seeds", required=True, type=seeds, help="comma-separated seeds")
     ap.add_argument("--stuck-s", type=_seconds, default=40.0, help="no-progress limit, s")
     ap.add_argument("--planner", default="predictive")
     args = ap.parse_args()

@@ -402,11 +402,7 @@ class PredictivePlanner(Planner):
         self.safety = flag(safety, "safety")
         self.recovery_weight = positive(recovery_weight, "recovery_weight", allow_zero=True)
         self.pass_behind = flag(pass_behind, "pass_behind")
-        off = far_hold_m is None or (
-            far_hold_m.strip() == "" if isinstance(far_hold_m, str) else far_hold_m in ((), [])
-        )
-        self.far_holds = () if off else _parse_holds(far_hold_m, "far_hold_m")
-        self.far_hold_m = self.far_holds
+        self.far_holds = _parse_holds(far_hold_m, "far_hold_m", allow_empty=True)
         self.far_m = positive(far_m, "far_m", allow_zero=True)
         self._clear_memory()
 
@@ -580,7 +576,7 @@ class PredictivePlanner(Planner):
         self._track_progress(x, dist_goal, dt, _static_scene(x, histories, dt))
         # Room to commit: every obstacle farther than far_m.
         self._room = bool(self.far_holds) and all(
-            float(np.hypot(*(h[-1] - x))) > self.far_m for h in histories
+            np.hypot(*(h[-1] - x)) > self.far_m for h in histories
         )
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
@@ -928,8 +924,14 @@ def _static_scene(x: FloatArray, histories: list[FloatArray], dt: float) -> bool
 
 
 def _parse_holds(
-    holds: float | tuple[float, ...] | list[float] | str, name: str = "hold_m"
+    holds: float | tuple[float, ...] | list[float] | str | None,
+    name: str = "hold_m",
+    allow_empty: bool = False,
 ) -> tuple[float, ...]:
+    """Hold lengths (metres) from a number, a sequence or ``"1,3"``; with ``allow_empty``,
+    ``None``, ``""`` or an empty sequence give ``()`` (off)."""
+    if holds is None:
+        holds = ()
     if isinstance(holds, str):
         try:
             values = tuple(float(h) for h in holds.replace(";", ",").split(",") if h.strip())
@@ -939,6 +941,8 @@ def _parse_holds(
         values = tuple(float(h) for h in holds)
     else:
         values = (float(holds),)
+    if not values and allow_empty:
+        return ()
     if not values or any(not (h > 0) or not math.isfinite(h) for h in values):
         raise ValueError(f"{name}: each must be finite and > 0, got {holds!r}")
     return values
