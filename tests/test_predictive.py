@@ -256,3 +256,25 @@ def test_trapped_is_zero_in_the_open_and_positive_in_a_corner() -> None:
     trapped = p._trapped(np.zeros(2), cand[:1], ring, np.zeros((4, 2)), np.full(4, 0.5),
                          need, 0.5)  # fmt: skip
     assert trapped[0] > 0
+
+
+def test_first_step_check_by_hand() -> None:
+    # A still obstacle 1 m ahead on the way to the goal (reach disc: its centre, radius 0);
+    # the check demands both radii plus safe_margin, 0.3 + 0.3 + 0.05 = 0.65 m.
+    p = PredictivePlanner()
+    p.reset(EpisodeInfo(dt=1.0, speed=0.5, robot_radius=0.3, obstacle_radius=0.3))
+    still = [np.tile([1.0, 0.0], (4, 1))]
+    cand, shortfall, disc_c, disc_r = p.first_step_check(np.zeros(2), [5.0, 0.0], still)
+    assert disc_c == pytest.approx(np.zeros((1, 2)))
+    assert disc_r == pytest.approx([0.0])
+    # The full step at the goal ends 0.5 m from it: short by 0.15 of 0.65.
+    assert cand[0] == pytest.approx([0.5, 0.0])
+    assert shortfall[0] == pytest.approx(0.15 / 0.65)
+    # The full step away (the opposite heading) and standing still are safe.
+    away = p.headings // 2
+    assert cand[away] == pytest.approx([-0.5, 0.0])
+    assert shortfall[away] == 0.0
+    assert shortfall[np.flatnonzero(np.all(cand == 0.0, axis=1))] == pytest.approx([0.0])
+    # Without obstacles nothing is short.
+    _, free, _, _ = p.first_step_check(np.zeros(2), [5.0, 0.0], [])
+    assert np.all(free == 0.0)

@@ -79,7 +79,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from probavoid._checks import flag, positive
 from probavoid.calibration import CalibratedModel, calibrated_covariance
-from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
+from probavoid.planners.base import (
+    EpisodeInfo,
+    Histories,
+    Planner,
+    _as_history_list,
+    group_histories,
+    register_planner,
+)
 from probavoid.prediction import movement_statistics
 from probavoid.region import principal_axes
 
@@ -574,10 +581,7 @@ class PredictivePlanner(Planner):
         reach = info.speed * dt
         dist_goal = float(np.hypot(*(goal - x)))
         self._track_progress(x, dist_goal, dt, _static_scene(x, histories, dt))
-        # Room to commit: every obstacle farther than far_m.
-        self._room = bool(self.far_holds) and all(
-            np.hypot(*(h[-1] - x)) > self.far_m for h in histories
-        )
+        self._room = self._has_room(x, histories)
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
         viol = np.zeros(cand.shape[0])
@@ -611,6 +615,41 @@ class PredictivePlanner(Planner):
         while len(self._trail) > 2 and self._trail[1][0] < horizon:
             self._trail.pop(0)
         return np.asarray(x_next, dtype=np.float64)
+
+    def _has_room(self, x: FloatArray, histories: list[FloatArray]) -> bool:
+        """Room to commit to the far holds: every obstacle farther than ``far_m``."""
+        return bool(self.far_holds) and all(
+            np.hypot(*(h[-1] - x)) > self.far_m for h in histories
+        )
+
+    def first_step_check(
+        self, x: ArrayLike, goal: ArrayLike, histories: Histories, dt: float | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The worst-case first-step check as :meth:`plan` would make it now.
+
+        A diagnostic (``tools/collisions.py``): call it before :meth:`plan` at the same
+        step; it does not advance the planner.
+
+        Returns
+        -------
+        cand : (C, 2) the candidate steps.
+        shortfall : (C,) how far each falls short of the clearance the check demands
+            (0: safe), summed over the obstacles.
+        disc_c, disc_r : (N, 2), (N,) the reach discs assumed for the obstacles' next move:
+            offset from their current positions and radius, metres.
+        """
+        xq = np.asarray(x, dtype=np.float64)
+        g = np.asarray(goal, dtype=np.float64)
+        step_dt = self.info.dt if dt is None else positive(dt, "dt")
+        hist = _as_history_list(histories)
+        self._room = self._has_room(xq, hist)
+        cand = self.candidates(xq, g, self.info.speed * step_dt)
+        if not hist:
+            return cand, np.zeros(cand.shape[0]), np.zeros((0, 2)), np.zeros(0)
+        _, shortfall, _ = self._repulsion(xq, g, cand, hist, step_dt)
+        hs = self.horizon_samples(self.horizon_steps(step_dt))
+        *_, disc_c, disc_r = self.obstacle_regions(hist, hs, step_dt)
+        return cand, shortfall, disc_c, disc_r
 
     def _attraction(
         self, x: FloatArray, goal: FloatArray, cand: FloatArray, reach: float, dt: float
