@@ -241,7 +241,7 @@ def main() -> None:
     text = README.read_text()
     text = replace_block(text, "suite-results", suites_section(args.paper_seeds,
                                                                args.crowd_episodes))
-    text = replace_block(text, "ablation-results", ablation_section(40, 100))
+    text = replace_block(text, "ablation-results", ablation_section(100, 100))
     text = replace_block(text, "paper-results", paper_section(args.out.resolve()))
     text = replace_block(text, "predict-results", predict_section())
     text = replace_block(text, "calibration-results", calibration_section())
