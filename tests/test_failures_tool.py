@@ -1,4 +1,4 @@
-"""tools/collisions.py: the collision diagnostic the README quotes."""
+"""tools/failures.py: the collision and stuck diagnostic the README quotes."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 TOOLS = Path(__file__).resolve().parents[1] / "tools"
 sys.path.insert(0, str(TOOLS))
-from collisions import describe, diagnose  # noqa: E402
+from failures import describe, diagnose  # noqa: E402
 
 
 def test_a_pocket_has_no_safe_step() -> None:
@@ -33,6 +33,19 @@ def test_a_move_outside_the_reach_disc_is_named() -> None:
     assert radius == pytest.approx(0.74, abs=0.01)
 
 
+def test_a_stuck_robot_is_chased_not_waiting() -> None:
+    # multi seed 189 (development): in its last 10 s without progress the robot drove
+    # 4.83 of a possible 5 m, 4.08 m net, ending 0.49 m farther from the goal than its
+    # best, with an obstacle 1.71 m away.
+    f = diagnose("multi", 189)
+    assert f.status == "stuck"
+    assert f.driven == pytest.approx(4.83, abs=0.01)
+    assert f.net == pytest.approx(4.08, abs=0.01)
+    assert f.lost == pytest.approx(0.49, abs=0.01)
+    assert f.nearest == pytest.approx(1.71, abs=0.01)
+    assert "drove 4.83 m" in describe("multi", 189, f)
+
+
 def test_a_success_is_only_reported() -> None:
     c = diagnose("multi", 0)
     assert c.status == "success"
@@ -42,7 +55,7 @@ def test_a_success_is_only_reported() -> None:
 def test_bad_arguments_give_one_usage_line_and_exit_2() -> None:
     for args in (["--seeds", "1,x"], ["--pattern", "nope", "--seeds", "1"]):
         proc = subprocess.run(
-            [sys.executable, str(TOOLS / "collisions.py"), *args],
+            [sys.executable, str(TOOLS / "failures.py"), *args],
             capture_output=True,
             text=True,
         )
