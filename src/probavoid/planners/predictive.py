@@ -627,7 +627,7 @@ class PredictivePlanner(Planner):
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """The worst-case first-step check as :meth:`plan` would make it now.
 
-        A diagnostic (``tools/collisions.py``): call it before :meth:`plan` at the same
+        A diagnostic (``tools/failures.py``): call it before :meth:`plan` at the same
         step; it does not advance the planner.
 
         Returns
