@@ -634,7 +634,8 @@ class PredictivePlanner(Planner):
         -------
         cand : (C, 2) the candidate steps.
         shortfall : (C,) how far each falls short of the clearance the check demands
-            (0: safe), summed over the obstacles.
+            (both radii plus ``safe_margin``), as a fraction of it, summed over the
+            obstacles; 0: safe.
         disc_c, disc_r : (N, 2), (N,) the reach discs assumed for the obstacles' next move:
             offset from their current positions and radius, metres.
         """
