@@ -84,3 +84,18 @@ def test_missing_scenes_give_one_usage_line_and_exit_2(tmp_path: Path) -> None:
     )  # fmt: skip
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "not found" in proc.stderr
+
+
+def test_a_malformed_scene_gives_one_line_and_writes_nothing(tmp_path: Path) -> None:
+    for name in ("biwi_eth.txt", "biwi_hotel.txt", "crowds_zara01.txt"):
+        write(ROWS, tmp_path / name)
+    (tmp_path / "crowds_zara01.txt").write_text("0 1 2.0\n10 1 2.5\n")  # 3 columns
+    out = tmp_path / "o"
+    proc = subprocess.run(
+        [sys.executable, str(TOOLS / "variants.py"), "--out", str(out), "--data", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "crowds_zara01.txt" in proc.stderr
+    assert not out.exists()

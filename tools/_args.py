@@ -16,3 +16,19 @@ def seeds(text: str) -> list[int]:
     if any(s < 0 for s in values):
         raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
     return values
+
+
+def seconds(text: str) -> float:
+    """``"12.5"`` -> ``12.5``: a duration > 0; anything else is a one-line usage error."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}")
+    return value
+
+
+def seconds_list(text: str) -> list[float]:
+    """``"20,40"`` -> ``[20.0, 40.0]``, each a duration > 0 (:func:`seconds`)."""
+    return [seconds(v) for v in text.split(",")]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from _args import seeds
+from _args import seconds, seeds
 
 from probavoid.scenarios.paper import PATTERNS, paper_scenario
 from probavoid.sim.batch import EpisodeResult, simulate_batch
@@ -29,21 +29,11 @@ def rerun(
     return simulate_batch(scenario, planner, seeds)
 
 
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}")
-    return value
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pattern", default="multi", choices=PATTERNS)
     ap.add_argument("--seeds", required=True, type=seeds, help="comma-separated seeds")
-    ap.add_argument("--stuck-s", type=_seconds, default=40.0, help="no-progress limit, s")
+    ap.add_argument("--stuck-s", type=seconds, default=40.0, help="no-progress limit, s")
     ap.add_argument("--planner", default="predictive")
     args = ap.parse_args()
     results = rerun(args.pattern, args.seeds, args.stuck_s, args.planner)

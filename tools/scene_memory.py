@@ -20,21 +20,13 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from _args import seconds_list
+
 from probavoid.calibration import CalibratedModel, evaluate_model, loso_calibration
 from probavoid.data.ethucy import load_ethucy
 from probavoid.evaluate import nominal_coverage
 
 HORIZONS = (1, 4, 8, 12)
-
-
-def _memories(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        values = []
-    if not values or any(not v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected seconds > 0, comma-separated, got {text!r}")
-    return values
 
 
 def coverage(path: Path, model: CalibratedModel) -> list[float]:
@@ -45,7 +37,7 @@ def coverage(path: Path, model: CalibratedModel) -> list[float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--memory", type=_memories, default=[20.0], help="τ values, seconds")
+    ap.add_argument("--memory", type=seconds_list, default=[20.0], help="τ values, seconds")
     ap.add_argument("--data", type=Path, nargs="+", required=True, help="ETH/UCY files")
     ap.add_argument("--loso", action="store_true", help="leave each file out of the fit")
     args = ap.parse_args()

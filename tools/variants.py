@@ -124,14 +124,18 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=None, help="folder of the three scenes")
     args = ap.parse_args()
     data = args.data if args.data is not None else default_data_dir()
+    # Read every scene before writing anything: a bad file leaves no half-written folder.
+    scenes: dict[str, Rows] = {}
     for name in sorted({src for src, _ in VARIANTS.values()}):
         if not (data / name).is_file():
             ap.error(f"--data: {data / name} not found (the three development scenes)")
+        try:
+            scenes[name] = load(data / name)
+        except ValueError as exc:
+            ap.error(f"--data: {data / name}: {exc}")
     args.out.mkdir(parents=True, exist_ok=True)
-    cache: dict[str, Rows] = {}
     for name, (src, make) in VARIANTS.items():
-        rows = cache.setdefault(src, load(data / src))
-        write(make(rows), args.out / name)
+        write(make(scenes[src]), args.out / name)
         print(args.out / name, flush=True)
 
 
