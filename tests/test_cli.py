@@ -72,7 +72,19 @@ def test_bench_json_has_every_key_of_the_spec():
         assert set(SUMMARY_KEYS) <= set(m) and m["episodes"] == 3
         rates = [m[f"{s}_rate"] for s in ("success", "collision", "timeout", "stuck")]
         assert sum(rates) == pytest.approx(1.0)
+        for s, rate in zip(("success", "collision", "timeout", "stuck"), rates, strict=True):
+            low, high = m[f"{s}_ci95"]
+            assert low <= rate <= high and high - low > 0.2  # 3 episodes: wide
     assert 0.0 <= d["difficulty"]["collision_rate"] <= 1.0
+
+
+def test_bench_table_states_the_collision_interval():
+    res = runner.invoke(app, ["bench", "--suite", "paper", "--planners", "straight",
+                              "--episodes", "3", "--pattern", "linear"])
+    assert res.exit_code == 0, res.output
+    # linear: straight collides in all 3; the exact interval is [0.025^(1/3), 1].
+    text = " ".join(res.output.split())  # the caption may wrap
+    assert "exact 95 % interval" in text and "straight 0.292–1.000" in text
 
 
 def test_bench_first_seed_selects_other_episodes():

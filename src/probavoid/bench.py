@@ -30,6 +30,7 @@ from probavoid.planners.base import make_planner
 from probavoid.sim.batch import simulate_batch
 from probavoid.sim.engine import EpisodeResult, simulate
 from probavoid.sim.scenario import ObstacleTracks, Scenario
+from probavoid.stats import rate_interval
 
 __all__ = [
     "SUITES",
@@ -54,6 +55,10 @@ SUMMARY_KEYS = (
     "mean_path_length",
     "mean_min_clearance",
     "discomfort_frequency",
+    "success_ci95",
+    "collision_ci95",
+    "timeout_ci95",
+    "stuck_ci95",
 )
 STATUSES = ("success", "collision", "timeout", "stuck")
 
@@ -218,6 +223,9 @@ def _mean(values: Iterable[float]) -> float | None:
 def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[str, Any]]:
     """Per-planner metrics (the keys of SPEC §5), in the planners' first-seen order.
 
+    Each ``<status>_rate`` comes with ``<status>_ci95``, its exact 95 % interval
+    (:func:`probavoid.stats.rate_interval`).
+
     With ``reference`` (``straight`` or ``human``) also ``path_length_ratio`` and
     ``time_ratio``: the mean per-episode ratio to the reference over the episodes both
     finished successfully.
@@ -234,7 +242,9 @@ def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[
         total_steps = int(d["n_steps"].sum())
         entry: dict[str, Any] = {"episodes": int(len(d))}
         for status in STATUSES:
+            hits = int((d["status"] == status).sum())
             entry[f"{status}_rate"] = float((d["status"] == status).mean())
+            entry[f"{status}_ci95"] = rate_interval(hits, len(d))
             if status == "collision":
                 # Of those, with an obstacle seen fewer than two times (rows written
                 # before the column existed count as not).

@@ -598,6 +598,10 @@ def bench(
             f(m["mean_min_clearance"]),
             f(m["discomfort_frequency"]),
         )
+    table.caption = "collision rate, exact 95 % interval (--json: one per rate): " + ", ".join(
+        f"{name} {lo:.3f}–{hi:.3f}"
+        for name, (lo, hi) in ((n, m["collision_ci95"]) for n, m in result["planners"].items())
+    )
     out.print(table)
 
 

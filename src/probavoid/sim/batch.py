@@ -36,6 +36,7 @@ from probavoid._checks import positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
 from probavoid.sim.collision import swept_min_distance
 from probavoid.sim.scenario import BatchTracks, ObstacleTracks, Scenario
+from probavoid.stats import rate_interval
 
 __all__ = [
     "MAX_HISTORY",
@@ -708,6 +709,7 @@ class StudySummary:
             "mean_path_length": self._path_sum / ok if ok else None,
             "mean_min_clearance": self._clear_sum / self._clear_n if self._clear_n else None,
             "discomfort_frequency": self.discomfort_steps / self.steps if self.steps else 0.0,
+            **{f"{s}_ci95": rate_interval(self.counts[s], self.episodes) for s in STATUSES},
             "steps": self.steps,
             "obstacle_steps": self.obstacle_steps,
         }
