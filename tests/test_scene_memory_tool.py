@@ -24,14 +24,17 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 @needs_data
 def test_default_memory_reproduces_the_predict_coverage() -> None:
-    # The README's ETH row: 0.868 / 0.879 / 0.871 / 0.885 with the default 20 s, whose
-    # worst deviation from 1 - exp(-2) = 0.8647 is 0.885 - 0.8647 = 2.0 pp.
-    assert CalibratedModel().scene_memory == 20.0
-    proc = _run("--memory", "20", "--data", str(ETH))
+    # The README's ETH row: 0.865 / 0.879 / 0.871 / 0.882 with the defaults (n_0 = 60,
+    # 20 s), whose worst deviation from 1 - exp(-2) = 0.8647 is 0.882 - 0.8647 = 1.7 pp.
+    assert (CalibratedModel().scene_memory, CalibratedModel().scene_prior) == (20.0, 60.0)
+    proc = _run("--data", str(ETH))
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[0] == "scene_memory 20 s: worst deviation 2.0 pp"
-    assert lines[1] == "  biwi_eth.txt: 0.868 / 0.879 / 0.871 / 0.885"
+    assert lines[0] == "scene_prior 60, scene_memory 20 s: worst deviation 1.7 pp"
+    assert lines[1] == "  biwi_eth.txt: 0.865 / 0.879 / 0.871 / 0.882"
+    # The old floor of 20 predictions: the figures of the README before the change.
+    proc = _run("--prior", "20", "--data", str(ETH))
+    assert proc.stdout.splitlines()[1] == "  biwi_eth.txt: 0.868 / 0.879 / 0.871 / 0.885"
 
 
 @needs_data
@@ -43,7 +46,8 @@ def test_a_longer_memory_changes_the_coverage() -> None:
 
 
 def test_bad_arguments_give_one_usage_line_and_exit_2(tmp_path: Path) -> None:
-    for args in (["--memory", "0", "--data", str(ETH)], ["--data", str(tmp_path / "none.txt")]):
+    for args in (["--memory", "0", "--data", str(ETH)], ["--prior", "x", "--data", str(ETH)],
+                 ["--data", str(tmp_path / "none.txt")]):
         proc = _run(*args)
         assert proc.returncode == 2
         assert "Traceback" not in proc.stderr

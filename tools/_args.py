@@ -32,3 +32,18 @@ def seconds(text: str) -> float:
 def seconds_list(text: str) -> list[float]:
     """``"20,40"`` -> ``[20.0, 40.0]``, each a duration > 0 (:func:`seconds`)."""
     return [seconds(v) for v in text.split(",")]
+
+
+def positive_list(text: str) -> list[float]:
+    """``"20,60"`` -> ``[20.0, 60.0]``, each a number > 0; anything else is a one-line
+    usage error."""
+    out = []
+    for v in text.split(","):
+        try:
+            value = float(v)
+        except ValueError:
+            value = float("nan")
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"expected numbers > 0, got {text!r}")
+        out.append(value)
+    return out

@@ -90,11 +90,17 @@ With ``m_j^2 = e_j^T Σ(h)^-1 e_j`` their offline Mahalanobis squares at horizon
   stable in dense crowds.
 
 Parameters (``CalibratedModel.scene_prior``, ``scene_memory``, ``scene_gain``):
-``n_0 = 20``, ``τ = 20 s``, ``g = 0.05``, chosen by leave-one-scene-out on the development
-scenes (held out, ETH, Hotel and Zara 1 within 1.2 pp of nominal at h = 1, 4, 8, 12, from
-0.78–0.94 offline; ``τ = 15``–``20 s`` did best, ``30 s`` left up to 2.3 pp; ``n_0`` from 10
-to 30 and ``g`` from 0.03 to 0.1 barely mattered). ``scene_prior=None`` (``probavoid
-predict --no-adapt``) is the offline model; ``probavoid fit`` fits the offline part only.
+``n_0 = 60``, ``τ = 20 s``, ``g = 0.05``. ``τ`` and ``g`` were chosen by leave-one-scene-out
+on the development scenes (held out, ETH, Hotel and Zara 1 within 1.2 pp of nominal at
+h = 1, 4, 8, 12, from 0.78–0.94 offline; ``τ = 15``–``20 s`` did best, ``30 s`` left up to
+2.3 pp; ``g`` from 0.03 to 0.1 barely mattered). ``n_0`` barely matters there either (1.1–1.3
+pp for 20 to 80), but it sets how many predictions a *sparse* scene's quantile rests on: at
+``n_0 = 20`` the 364-window ETH played backwards fell 4.0 pp under nominal, at 60 it is
+within 1.6 pp, and over the three scenes and eight altered copies of
+``tools/variants.py`` the worst deviation goes from 4.0 to 2.1 pp (``tools/scene_memory.py
+--prior``). Dense scenes keep well over ``n_0`` within ``τ`` and are unaffected.
+``scene_prior=None`` (``probavoid predict --no-adapt``) is the offline model; ``probavoid
+fit`` fits the offline part only.
 The price of a short memory is a scale that moves with the scene: on the development
 scenes the standard deviation of ``log s_h`` over a recording is about 0.3–0.4 at h = 1 and
 0.9–1.1 at h = 12 (a factor of 2.5–3 in variance). A recording at a time: nothing is
@@ -149,7 +155,7 @@ _INTEGER_FIELDS = {"obs_window", "residual_horizons"}
 
 #: Defaults of the online scene adaptation, ``n_0``, ``τ`` (s) and ``g`` (module docstring):
 #: chosen by leave-one-scene-out on the development scenes.
-SCENE_PRIOR, SCENE_MEMORY, SCENE_GAIN = 20.0, 20.0, 0.05
+SCENE_PRIOR, SCENE_MEMORY, SCENE_GAIN = 60.0, 20.0, 0.05
 _NONZERO_FIELDS = {"prior_strength", "scale", "scene_prior", "scene_memory"}
 
 
