@@ -18,15 +18,20 @@ def seeds(text: str) -> list[int]:
     return values
 
 
-def seconds(text: str) -> float:
-    """``"12.5"`` -> ``12.5``: a duration > 0; anything else is a one-line usage error."""
+def _positive(text: str, what: str) -> float:
+    """``"12.5"`` -> ``12.5``: a number > 0; anything else is a one-line usage error."""
     try:
         value = float(text)
     except ValueError:
         value = float("nan")
     if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {what} > 0, got {text!r}")
     return value
+
+
+def seconds(text: str) -> float:
+    """``"12.5"`` -> ``12.5``: a duration > 0; anything else is a one-line usage error."""
+    return _positive(text, "seconds")
 
 
 def seconds_list(text: str) -> list[float]:
@@ -35,15 +40,5 @@ def seconds_list(text: str) -> list[float]:
 
 
 def positive_list(text: str) -> list[float]:
-    """``"20,60"`` -> ``[20.0, 60.0]``, each a number > 0; anything else is a one-line
-    usage error."""
-    out = []
-    for v in text.split(","):
-        try:
-            value = float(v)
-        except ValueError:
-            value = float("nan")
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"expected numbers > 0, got {text!r}")
-        out.append(value)
-    return out
+    """``"20,60"`` -> ``[20.0, 60.0]``, each a number > 0."""
+    return [_positive(v, "numbers") for v in text.split(",")]

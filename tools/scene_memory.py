@@ -24,7 +24,13 @@ from pathlib import Path
 
 from _args import positive_list, seconds_list
 
-from probavoid.calibration import CalibratedModel, evaluate_model, loso_calibration
+from probavoid.calibration import (
+    SCENE_MEMORY,
+    SCENE_PRIOR,
+    CalibratedModel,
+    evaluate_model,
+    loso_calibration,
+)
 from probavoid.data.ethucy import load_ethucy
 from probavoid.evaluate import nominal_coverage
 
@@ -39,11 +45,8 @@ def coverage(path: Path, model: CalibratedModel) -> list[float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--memory", type=seconds_list, default=[CalibratedModel().scene_memory],
-                    help="τ values, seconds")
-    ap.add_argument("--prior", type=positive_list,
-                    default=[float(CalibratedModel().scene_prior or 0.0)],
-                    help="n_0 values (scene_prior)")
+    ap.add_argument("--memory", type=seconds_list, default=[SCENE_MEMORY], help="τ values, s")
+    ap.add_argument("--prior", type=positive_list, default=[SCENE_PRIOR], help="n_0 values")
     ap.add_argument("--data", type=Path, nargs="+", required=True, help="ETH/UCY files")
     ap.add_argument("--loso", action="store_true", help="leave each file out of the fit")
     args = ap.parse_args()

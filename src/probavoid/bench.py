@@ -243,7 +243,7 @@ def summarize(df: pd.DataFrame, reference: str | None = None) -> dict[str, dict[
         entry: dict[str, Any] = {"episodes": int(len(d))}
         for status in STATUSES:
             hits = int((d["status"] == status).sum())
-            entry[f"{status}_rate"] = float((d["status"] == status).mean())
+            entry[f"{status}_rate"] = hits / len(d)
             entry[f"{status}_ci95"] = rate_interval(hits, len(d))
             if status == "collision":
                 # Of those, with an obstacle seen fewer than two times (rows written
