@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -59,10 +60,26 @@ def test_non_integral_ids_are_kept(tmp_path: Path) -> None:
 def test_frame_step_is_inferred_from_consecutive_frames_of_one_pedestrian(tmp_path: Path) -> None:
     # Pedestrian 1: steps 6, 6, 6; pedestrian 2 starts 12 later: step stays 6, not 12.
     p = write(tmp_path, "0 1 0 0\n6 1 1 0\n12 1 2 0\n18 1 3 0\n12 2 5 5\n30 2 6 6\n")
-    rec = load_ethucy(p)
+    with pytest.warns(UserWarning, match="frame step 6"):
+        rec = load_ethucy(p)
     assert rec.frame_step == 6
     # 12 -> 30 is a gap for pedestrian 2: two tracks of one row each.
     assert [(t.ped_id, len(t)) for t in rec.tracks] == [(1, 4), (2, 1), (2, 1)]
+
+
+def test_dt_follows_the_frame_step_on_the_standard_clock(tmp_path: Path) -> None:
+    # 10 frame numbers are 0.4 s: a copy that keeps every other annotation is at 0.8 s,
+    # and says what it assumed; the standard step is silent.
+    with pytest.warns(UserWarning, match=r"frame step 20, not 10: assuming 0\.8 s"):
+        rec = load_ethucy(write(tmp_path, "0 1 0 0\n20 1 1 0\n40 1 2 0\n"))
+    assert rec.frame_step == 20
+    assert rec.dt == pytest.approx(0.8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_ethucy(write(tmp_path, "0 1 0 0\n10 1 1 0\n")).dt == pytest.approx(0.4)
+        # A given dt wins and needs no warning.
+        given = load_ethucy(write(tmp_path, "0 1 0 0\n1 1 1 0\n2 1 2 0\n"), dt=0.4)
+    assert (given.frame_step, given.dt) == (1, 0.4)
 
 
 def test_explicit_frame_step_and_dt(tmp_path: Path) -> None:

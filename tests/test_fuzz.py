@@ -13,6 +13,7 @@ import json
 import random
 import shutil
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -248,7 +249,9 @@ def _fuzz_ethucy(rng: random.Random, path: Path) -> None:
         data = _mutate_rows(rng, _valid_rows(rng))
         path.write_bytes(data)
         try:
-            rec = load_ethucy(path)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # frame steps other than 10
+                rec = load_ethucy(path)
         except DataError as exc:
             msg = str(exc)
             assert msg.startswith("peds.txt") and "\n" not in msg, msg

@@ -10,6 +10,7 @@ import importlib
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, NoReturn, cast
 
@@ -41,6 +42,18 @@ _CLICK_ERRORS = _click_exceptions("ClickException")
 _ABORT = _click_exceptions("Abort")
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """A library warning as one line ``warning: ...`` on stderr, not a source excerpt."""
+    err.print(f"warning: {_one_line(str(message))}", markup=False, highlight=False, soft_wrap=True)
+
+
 class _OneLineErrors(typer.core.TyperGroup):
     """Click's usage errors (a bad option value, an unknown option or command) as one line
     ``error: ...`` with exit code 2, like every other wrong input — not a usage box."""
@@ -57,7 +70,11 @@ class _OneLineErrors(typer.core.TyperGroup):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, False, windows_expand_args, **extra)
         try:
-            rv = super().main(args, prog_name, complete_var, False, windows_expand_args, **extra)
+            with warnings.catch_warnings():
+                warnings.showwarning = _show_warning
+                rv = super().main(
+                    args, prog_name, complete_var, False, windows_expand_args, **extra
+                )
         except _NO_ARGS as exc:
             exc.show()  # type: ignore[attr-defined]
             sys.exit(exc.exit_code)  # type: ignore[attr-defined]
@@ -290,9 +307,12 @@ def predict(
         ),
     ] = True,
     dt: Annotated[
-        float,
-        typer.Option(help="Seconds between consecutive annotations (one frame step) of the file."),
-    ] = 0.4,
+        float | None,
+        typer.Option(
+            help="Seconds between consecutive annotations (one frame step) of the file. "
+            "Default: the frame step x 0.04 s, the standard files' clock (0.4 s for them)."
+        ),
+    ] = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage

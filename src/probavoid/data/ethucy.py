@@ -3,7 +3,8 @@
 The format (Social GAN's split files): one row per pedestrian and frame, four
 whitespace-separated numbers ``frame pedestrian_id x y``, positions in metres on the world
 plane. Consecutive annotations of one pedestrian are ``frame_step`` frame numbers apart
-(10 in the standard files, i.e. 0.4 s).
+(10 in the standard files, i.e. 0.4 s: a frame number is 0.04 s, and the time between
+annotations is taken from the step unless given).
 
 A pedestrian's annotations may have gaps. A gap (a difference larger than ``frame_step``
 between consecutive frames of one pedestrian) ends the track and starts a new one; nothing
@@ -16,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +48,9 @@ DEFAULT_DT = 0.4
 #: Frame-number step of the standard files; used only when a file has no pedestrian with
 #: two annotations (so the step cannot be inferred) and no ``frame_step`` is given.
 DEFAULT_FRAME_STEP = 10
+#: The standard files' clock: 10 frame numbers are 0.4 s (25 frames per second). A file's
+#: ``dt`` is its frame step times this unless given: every 20th frame is 0.8 s.
+SECONDS_PER_FRAME = DEFAULT_DT / DEFAULT_FRAME_STEP
 #: Frame numbers must lie within +-2**53 (exact in floating point and far from int64's
 #: limits, so frame arithmetic cannot overflow).
 MAX_FRAME = 2**53
@@ -292,7 +297,7 @@ def load_ethucy(
     path: str | os.PathLike[str],
     *,
     frame_step: int | None = None,
-    dt: float = DEFAULT_DT,
+    dt: float | None = None,
 ) -> Recording:
     """Read an ETH/UCY-format file into a :class:`Recording`.
 
@@ -304,7 +309,11 @@ def load_ethucy(
     frame_step : frame-number step between consecutive annotations. Default: the most
         common positive difference between consecutive frames of one pedestrian (10 for
         the standard files).
-    dt : seconds per ``frame_step`` (0.4 for ETH/UCY).
+    dt : seconds per ``frame_step``. Default: ``frame_step`` times
+        :data:`SECONDS_PER_FRAME` (0.04 s, the standard files' clock), so 0.4 s for the
+        standard files and 0.8 s for a copy that keeps every other annotation. A file whose
+        frame numbers count something else (1 per annotation, say) needs ``dt``; one whose
+        step is not 10 gets a :class:`UserWarning` naming the ``dt`` assumed.
 
     Blank lines and lines starting with ``#`` are skipped. Rows may come in any order.
 
@@ -318,7 +327,7 @@ def load_ethucy(
         same (frame, pedestrian_id). Messages name file, line and problem. Gaps in a track
         are not errors: they split it (see the module docstring).
     """
-    if not (math.isfinite(dt) and dt > 0):
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
         raise DataError(f"dt: must be finite and > 0, got {dt!r}")
     if frame_step is not None and (int(frame_step) != frame_step or frame_step < 1):
         raise DataError(f"frame_step: must be a positive integer, got {frame_step!r}")
@@ -358,6 +367,17 @@ def load_ethucy(
             step = DEFAULT_FRAME_STEP
     else:
         step = int(frame_step)
+
+    if dt is None:
+        dt = step * SECONDS_PER_FRAME
+        if step != DEFAULT_FRAME_STEP:
+            warnings.warn(
+                f"{label}: frame step {step}, not {DEFAULT_FRAME_STEP}: assuming {dt:g} s between "
+                f"annotations ({SECONDS_PER_FRAME:g} s per frame number, as in the standard "
+                "files); pass dt (--dt) if the file's clock differs",
+                UserWarning,
+                stacklevel=2,
+            )
 
     # Every frame on the grid first_frame + j * step.
     f0 = int(frames.min())
