@@ -6,6 +6,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -174,6 +175,32 @@ def test_cli_predict_model_json_and_plot(tmp_path: Path) -> None:
     obj = json.loads(res.stdout)
     assert obj["model"] == "calibrated" and "nll" in obj and "12" in obj["coverage"]
     assert png.stat().st_size > 1000
+
+
+def test_cli_predict_takes_the_interval_from_the_frame_step(tmp_path: Path) -> None:
+    # The same positions annotated every 20 frames are 0.8 s apart on the standard clock:
+    # predict says so (dt, one warning line); told --dt 0.4 it is the step-10 file again.
+    ten = write_file(tmp_path)
+    twenty = tmp_path / "every20.txt"
+    twenty.write_text(
+        "".join(f"{2 * int(r.split()[0])}\t" + r.split(None, 1)[1] + "\n"
+                for r in ten.read_text().splitlines())
+    )  # fmt: skip
+
+    def run(*extra: str) -> tuple[dict[str, Any], str]:
+        res = CliRunner().invoke(app, ["predict", "--model", "calibrated", "--json", *extra])
+        assert res.exit_code == 0, res.output
+        return json.loads(res.stdout), res.stderr
+
+    base, quiet = run("--data", str(ten))
+    slow, warned = run("--data", str(twenty))
+    told, _ = run("--data", str(twenty), "--dt", "0.4")
+    assert (base["dt"], slow["dt"]) == (0.4, 0.8)
+    assert quiet == ""
+    assert warned.count("\n") == 1 and warned.startswith("warning: every20.txt: frame step 20")
+    assert told["coverage"] == base["coverage"] and told["nll"] == base["nll"]
+    assert slow["ade"] == base["ade"]  # the positions are the same
+    assert slow["nll"] != base["nll"]  # the region's clock is not
 
 
 def test_cli_predict_unknown_model_is_one_line(tmp_path: Path) -> None:
