@@ -29,6 +29,7 @@ __all__ = [
     "DATA_ENV",
     "DEFAULT_DT",
     "DEFAULT_FRAME_STEP",
+    "SECONDS_PER_FRAME",
     "DataError",
     "Recording",
     "Track",
