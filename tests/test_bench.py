@@ -98,3 +98,23 @@ def test_sweep_on_two_dask_workers_equals_the_serial_run():
 def test_parse_grid_reads_booleans() -> None:
     # bool("false") is True: a string must never reach a planner's switch.
     assert parse_grid(["safety=true,False", "k=1,2.5"]) == {"safety": [True, False], "k": [1, 2.5]}
+
+
+def test_ethucy_episodes_run_on_the_given_clock(tmp_path) -> None:
+    # Two pedestrians walking 0.5 m per annotation for 30 annotations, every 20 frames:
+    # 0.8 s apart on the standard clock (warned), or what --dt says.
+    rows = [
+        f"{20 * f} {pid} {0.5 * f:.2f} {2.0 * pid:.2f}" for pid in (1, 2) for f in range(30)
+    ]
+    path = tmp_path / "slow.txt"
+    path.write_text("\n".join(rows) + "\n")
+    with pytest.warns(UserWarning, match="frame step 20"):
+        inferred = suite_episodes("ethucy", None, 0, data=[path])
+    told = suite_episodes("ethucy", None, 0, data=[path], dt=0.4)
+    assert [s.scenario.dt for s in inferred] == [0.8, 0.8]
+    assert [s.scenario.dt for s in told] == [0.4, 0.4]
+    # the same tracks last 23.2 s or 11.6 s, and walk 0.625 or 1.25 m/s
+    assert inferred[0].scenario.robot_speed == pytest.approx(0.625)
+    assert told[0].scenario.robot_speed == pytest.approx(1.25)
+    with pytest.raises(ValueError, match="dt: only the ethucy suite"):
+        suite_episodes("paper", 1, 0, dt=0.4)

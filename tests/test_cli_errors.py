@@ -133,6 +133,8 @@ OTHER = [
     (["bench", "--suite", "crowd", "--pattern", "linear"], "pattern: only the paper suite"),
     (["bench", "--planners", "paper,teleport"], "planner: unknown name 'teleport'"),
     (["bench", "--first-seed", "-3"], "first_seed: must be >= 0"),
+    (["bench", "--suite", "paper", "--dt", "0.4"], "dt: only the ethucy suite"),
+    (["bench", "--suite", "ethucy", "--dt", "0"], "--dt: must be finite and > 0"),
     (["sweep", "--grid", "c2"], "--grid: expected NAME=V1,V2"),
     (["sweep", "--grid", "c2=1", "--resume"], "--resume: needs --out DIR"),
     (["sweep", "--grid", "c9=1", "--out", "x"], "unknown parameter 'c9'"),

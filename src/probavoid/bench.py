@@ -80,14 +80,18 @@ def suite_episodes(
     pattern: str | None = None,
     data: Sequence[str | Path] | None = None,
     humans: int = 5,
+    dt: float | None = None,
 ) -> list[EpisodeSpec]:
-    """The episodes of a suite, in a fixed order."""
+    """The episodes of a suite, in a fixed order. ``dt`` (ethucy only): seconds between
+    the files' annotations, default from their frame step."""
     if suite not in SUITES:
         raise ValueError(f"suite: unknown name {suite!r} (known: {', '.join(SUITES)})")
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes: must be >= 1, got {episodes}")
     if first_seed < 0:
         raise ValueError(f"first_seed: must be >= 0, got {first_seed}")
+    if dt is not None and suite != "ethucy":
+        raise ValueError(f"dt: only the ethucy suite reads it from files (suite {suite!r})")
     n = DEFAULT_EPISODES[suite] if episodes is None else episodes
     if suite == "paper":
         from probavoid.scenarios.paper import PATTERNS, paper_scenario
@@ -120,7 +124,7 @@ def suite_episodes(
         raise ValueError("data: no ETH/UCY files given and none found in the default data dir")
     specs = []
     for f in files:
-        for i, ep in enumerate(ethucy_episodes(f, n, first_seed)):
+        for i, ep in enumerate(ethucy_episodes(f, n, first_seed, dt)):
             specs.append(EpisodeSpec(suite, ep.scenario, first_seed + i, ep.recording))
     return specs
 

@@ -519,6 +519,13 @@ def bench(
     first_seed: FirstSeedOpt = 0,
     pattern: PatternOpt = None,
     data: DataOpt = None,
+    dt: Annotated[
+        float | None,
+        typer.Option(
+            help="ethucy: seconds between the files' annotations. Default: the frame step "
+            "x 0.04 s, the standard files' clock (0.4 s for them)."
+        ),
+    ] = None,
     humans: HumansOpt = 5,
     param: Annotated[
         list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
@@ -549,7 +556,9 @@ def bench(
             raise UsageError(f"--humans: must be >= 1, got {humans}")
         if resume and out_dir is None:
             raise UsageError("--resume: needs --out DIR (the run to continue)")
-        specs = B.suite_episodes(suite, episodes, first_seed, pattern, data, humans)
+        if dt is not None and not (math.isfinite(dt) and dt > 0):
+            raise UsageError(f"--dt: must be finite and > 0, got {dt}")
+        specs = B.suite_episodes(suite, episodes, first_seed, pattern, data, humans, dt)
         probe = "straight" not in names
         run_names = names + (["straight"] if probe else [])
         for p in run_names:

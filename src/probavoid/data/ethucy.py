@@ -375,7 +375,7 @@ def load_ethucy(
             warnings.warn(
                 f"{label}: frame step {step}, not {DEFAULT_FRAME_STEP}: assuming {dt:g} s between "
                 f"annotations ({SECONDS_PER_FRAME:g} s per frame number, as in the standard "
-                "files); if the file's clock differs, give dt (probavoid predict --dt)",
+                "files); if the file's clock differs, give dt (--dt)",
                 UserWarning,
                 stacklevel=2,
             )

@@ -69,8 +69,8 @@ def eligible_tracks(recording: Recording) -> list[int]:
 
 
 @lru_cache(maxsize=16)
-def _load(path: Path) -> Recording:
-    return load_ethucy(path)
+def _load(path: Path, dt: float | None = None) -> Recording:
+    return load_ethucy(path, dt=dt)
 
 
 def _dense(recording: Recording) -> tuple[NDArray[np.int64], FloatArray, NDArray[np.bool_]]:
@@ -118,10 +118,13 @@ def ethucy_scenario(recording: Recording, track_index: int) -> ReplayEpisode:
 
 
 def ethucy_episodes(
-    data: str | Path, episodes: int | None = None, first: int = 0
+    data: str | Path, episodes: int | None = None, first: int = 0, dt: float | None = None
 ) -> list[ReplayEpisode]:
-    """Episodes ``first .. first + episodes - 1`` of a file (all eligible by default)."""
-    recording = _load(resolve_data_file(data).resolve())
+    """Episodes ``first .. first + episodes - 1`` of a file (all eligible by default).
+
+    ``dt``: seconds between annotations; default from the frame step
+    (:func:`probavoid.data.load_ethucy`)."""
+    recording = _load(resolve_data_file(data).resolve(), dt)
     idx = eligible_tracks(recording)
     chosen = idx[first:] if episodes is None else idx[first : first + episodes]
     return [ethucy_scenario(recording, i) for i in chosen]
