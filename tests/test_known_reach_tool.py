@@ -52,12 +52,22 @@ def test_random_seed_1150_collides_only_with_the_estimated_disc() -> None:
     assert failures("random", [1150], KnownReachPlanner("random")) == ([], [])
 
 
-def test_bad_arguments_give_one_usage_line_and_exit_2() -> None:
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--param", "nokey"], "key=value"),
+        (["--param", "horizon_m=-1"], "horizon_m: must be finite and > 0"),
+        (["--param", "nope=1"], "unexpected keyword argument 'nope'"),
+        (["--episodes", "0"], "--episodes must be >= 1"),
+    ],
+)
+def test_bad_arguments_give_one_usage_line_and_exit_2(args, message) -> None:
     proc = subprocess.run(
-        [sys.executable, str(TOOLS / "known_reach.py"), "--param", "nokey"],
+        [sys.executable, str(TOOLS / "known_reach.py"), *args],
         capture_output=True,
         text=True,
         check=False,
     )
     assert proc.returncode == 2
-    assert "key=value" in proc.stderr and "Traceback" not in proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.stdout == ""  # nothing half-written

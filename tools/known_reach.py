@@ -124,14 +124,17 @@ def main() -> None:
     label = f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}" + (
         f", {params}" if params else ""
     )
+    try:
+        runs = (
+            ("estimated discs", PredictivePlanner(**params)),
+            (
+                f"law's disc (r {radius:.3f} m, {ahead:.3f} m ahead)",
+                KnownReachPlanner(args.pattern, **params),
+            ),
+        )
+    except (TypeError, ValueError) as exc:  # an unknown or bad --param
+        ap.error(f"--param: {exc}")
     print(label, flush=True)
-    runs = (
-        ("estimated discs", PredictivePlanner(**params)),
-        (
-            f"law's disc (r {radius:.3f} m, {ahead:.3f} m ahead)",
-            KnownReachPlanner(args.pattern, **params),
-        ),
-    )
     for name, planner in runs:
         collided, stuck = failures(args.pattern, seed_list, planner)
         print(
