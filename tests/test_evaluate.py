@@ -16,6 +16,7 @@ from probavoid.evaluate import (
     nominal_coverage,
     prediction_windows,
     prediction_windows_at,
+    window_tracks,
 )
 
 REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ethucy"
@@ -68,6 +69,30 @@ def test_coverage_by_hand(tmp_path: Path) -> None:
     assert out["k"] == 2.0 and out["window"] == 5
     assert out["file"].endswith("hand.txt")
     json.dumps(out)  # JSON-ready
+
+
+def test_one_track_gives_a_coverage_interval_without_spread(tmp_path: Path) -> None:
+    # both windows are pedestrian 1's (track 0): the rate rests on one track
+    rec = load_ethucy(hand_recording(tmp_path))
+    np.testing.assert_array_equal(window_tracks(rec), [0, 0])
+    out = evaluate_prediction(rec)
+    assert out["coverage_ci95"] == {str(h): [0.5, 0.5] for h in range(1, 13)}
+
+
+def test_window_tracks_follow_the_windows(tmp_path: Path) -> None:
+    a = [(10 * t, float(t), 0.0) for t in range(22)]  # 3 windows
+    b = [(10 * t, 0.0, 0.3 * t) for t in range(5)]  # none
+    c = [(10 * t, 5.0, float(t) ** 1.5) for t in range(21)]  # 2
+    rec = load_ethucy(write_tracks(tmp_path, {1: a, 2: b, 3: c}))
+    tracks = window_tracks(rec)
+    np.testing.assert_array_equal(tracks, [0, 0, 0, 2, 2])
+    windows = prediction_windows(rec)
+    for w, t in zip(windows, tracks, strict=True):
+        pos = rec.tracks[t].positions
+        assert any(np.array_equal(w, pos[i : i + 20]) for i in range(len(pos) - 19))
+    out = evaluate_prediction(rec)
+    for h, (lo, hi) in out["coverage_ci95"].items():
+        assert lo <= out["coverage"][h] <= hi
 
 
 def test_coverage_uses_the_region_scaled_by_h(tmp_path: Path) -> None:
@@ -168,3 +193,25 @@ def test_reference_figures(name: str) -> None:
     assert all(0.0 <= v <= 1.0 for v in cov.values())
     # The paper's region is over-confident on real pedestrians, and more so further out.
     assert cov["12"] < cov["1"] < out["nominal"]
+    # its interval resamples whole tracks: it holds the estimate, and it is wider than
+    # if the overlapping windows were independent trials
+    ci = out["coverage_ci95"]
+    for h in cov:
+        assert ci[h][0] <= cov[h] <= ci[h][1]
+    binomial = 2 * 1.96 * math.sqrt(cov["4"] * (1 - cov["4"]) / windows)
+    assert ci["4"][1] - ci["4"][0] > binomial
+
+
+def test_the_calibrated_interval_is_that_of_the_adapted_coverage() -> None:
+    from probavoid.calibration import evaluate_model
+
+    path = REAL_DIR / "biwi_eth.txt"
+    if not path.is_file():
+        pytest.skip(f"ETH/UCY data not available: {path} (see SPEC §2.3; set {DATA_ENV})")
+    adapted = evaluate_model(path, "calibrated")
+    paper = evaluate_model(path, "paper")
+    assert adapted["coverage_ci95"] != paper["coverage_ci95"]
+    for h, cov in adapted["coverage"].items():
+        lo, hi = adapted["coverage_ci95"][h]
+        assert lo <= cov <= hi and hi - lo > 0.03  # 364 windows of 44 tracks: wide
+        assert not lo <= paper["coverage"][h] <= hi

@@ -10,6 +10,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -180,3 +182,22 @@ def test_reproduce_paper_writes_every_file_and_a_complete_summary(tmp_path: Path
     md = (tmp_path / "results.md").read_text()
     assert md.count("| linear |") == 1 + len(planners)
     assert "seeds 0–2" in md
+
+
+def test_the_calibration_plot_shades_each_models_interval() -> None:
+    from matplotlib.collections import PolyCollection
+
+    from probavoid.calibration_plot import plot_calibration
+
+    def result(cov: float, half: float | None) -> dict[str, Any]:
+        out: dict[str, Any] = {"coverage": {"1": cov, "2": cov}, "nominal": 0.865, "nll": 1.0}
+        if half is not None:
+            out["coverage_ci95"] = {"1": [cov - half, cov + half], "2": [cov - half, cov + half]}
+        return out
+
+    fig = plot_calibration({"calibrated": result(0.86, 0.04), "paper": result(0.4, None)})
+    (ax,) = fig.axes
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(bands) == 1  # the paper result has no interval: nothing drawn for it
+    ys = bands[0].get_paths()[0].vertices[:, 1]
+    assert ys.min() == pytest.approx(0.82) and ys.max() == pytest.approx(0.90)

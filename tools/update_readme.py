@@ -79,10 +79,13 @@ def calibration_section() -> str:
 
     rows = list(head)
     nominal = 0.0
-    for path in default_data_files():
+    files = default_data_files()
+    figure = FIGURES / "calibration.png"
+    for path in files:
+        plot = ["--plot", str(figure)] if path == files[0] else []
         res = json.loads(
             subprocess.run([*CLI, "predict", "--data", str(path), "--model", "calibrated",
-                            "--json"], check=True, capture_output=True, text=True).stdout
+                            "--json", *plot], check=True, capture_output=True, text=True).stdout
         )
         nominal = res["nominal"]
         rows += rows_of(path.stem, res)
@@ -100,7 +103,11 @@ def calibration_section() -> str:
             + "\n".join(rows)
             + "\n\nLeave-one-scene-out — `probavoid fit --loso --json`: each scene scored by "
             "the model fitted on the other two, the estimate for a scene the fit has not "
-            "seen:\n\n" + "\n".join(loso))
+            "seen:\n\n" + "\n".join(loso)
+            + f"\n\nThe first of them, `probavoid predict --model calibrated --data "
+            f"{files[0].name} --plot calibration.png` (shaded: the 95 % intervals, by "
+            f"track):\n\n![Calibration on {files[0].stem}]"
+            f"({figure.relative_to(ROOT).as_posix()})")
 
 
 CROWDNAV_REFERENCE = [

@@ -122,9 +122,11 @@ from numpy.typing import ArrayLike, NDArray
 from probavoid._checks import as_history, positive
 from probavoid.data.ethucy import DataError, Recording, load_ethucy
 from probavoid.evaluate import (
+    coverage_interval,
     evaluate_prediction,
     nominal_coverage,
     prediction_windows_at,
+    window_tracks,
 )
 from probavoid.prediction import last_velocity, predict_mean
 from probavoid.region import PredictionRegion
@@ -622,7 +624,8 @@ def evaluate_model(
     position, and ``s_h`` comes only from the windows completed by then (module
     docstring). The offline model's figures are kept as ``coverage_offline`` and
     ``nll_offline``; ``scene_scale`` holds the median of ``s_h`` over the windows per
-    horizon (1 without adaptation).
+    horizon (1 without adaptation). ``coverage_ci95`` is always the 95 % interval of
+    ``coverage``, resampling whole tracks.
     """
     if model not in MODELS:
         raise ValueError(f"model: unknown name {model!r} (known: {', '.join(MODELS)})")
@@ -644,6 +647,9 @@ def evaluate_model(
         scales = _scene_scales(m2, last_frames, rec, m, k, pred_len)
         cov = scales[..., None, None] * cov
         base["coverage"] = _coverage(m2 / scales, hs, k)
+        base["coverage_ci95"] = coverage_interval(
+            _inside(m2 / scales, k), window_tracks(rec, obs_len, pred_len), list(hs)
+        )
         base["scene_scale"] = {
             str(int(h)): float(np.median(scales[:, i])) for i, h in enumerate(hs)
         }
@@ -715,9 +721,14 @@ def _scene_scales(
     )  # fmt: skip
 
 
+def _inside(m2: FloatArray, k: float) -> NDArray[np.bool_]:
+    """Inside the k-sigma ellipse (boundary included)."""
+    return np.asarray(m2 <= k * k * (1.0 + 1e-12))
+
+
 def _coverage(m2: FloatArray, hs: NDArray[Any], k: float) -> dict[str, float]:
     """Fraction of windows inside the k-sigma ellipse per horizon (boundary included)."""
-    inside = m2 <= k * k * (1.0 + 1e-12)
+    inside = _inside(m2, k)
     return {str(int(h)): float(inside[:, i].mean()) for i, h in enumerate(hs)}
 
 

@@ -19,8 +19,9 @@ _STYLE = {"paper": ("tab:red", "s"), "calibrated": ("tab:blue", "o")}
 def plot_calibration(
     results: Mapping[str, Mapping[str, Any]], title: str = "Calibration"
 ) -> Figure:
-    """Coverage vs horizon for each labelled result, the nominal coverage as a line and
-    a ±3 percentage-point band around it.
+    """Coverage vs horizon for each labelled result (shaded: its 95 % interval, when the
+    result has ``coverage_ci95``), the nominal coverage as a line and a ±3
+    percentage-point band around it.
 
     Parameters
     ----------
@@ -33,12 +34,18 @@ def plot_calibration(
     ax = fig.add_subplot()
     nominal = float(next(iter(results.values()))["nominal"])
     horizons: list[int] = []
+    band_label = "95 % interval (by track)"
     for label, res in results.items():
         hs = sorted(int(h) for h in res["coverage"])
         horizons = hs if len(hs) > len(horizons) else horizons
         color, marker = _STYLE.get(label, ("tab:gray", "^"))
         ax.plot(hs, [res["coverage"][str(h)] for h in hs], marker=marker, color=color,
                 label=f"{label} (NLL {res.get('nll', float('nan')):.2f})")
+        ci = res.get("coverage_ci95")
+        if ci:
+            ax.fill_between(hs, [ci[str(h)][0] for h in hs], [ci[str(h)][1] for h in hs],
+                            color=color, alpha=0.15, lw=0, label=band_label)
+            band_label = "_nolegend_"  # one legend entry for all the bands
     ax.axhline(nominal, color="black", lw=1.0, ls="--", label=f"nominal {nominal:.3f}")
     ax.axhspan(nominal - 0.03, nominal + 0.03, color="black", alpha=0.08, lw=0, label="±3 pp")
     ax.set_xlabel("horizon h (steps)")

@@ -318,7 +318,8 @@ def predict(
     """Constant-velocity prediction on real pedestrians: ADE/FDE (8/12), region coverage
     per horizon 1..12 and negative log-likelihood. The calibrated model adapts online to
     the recording (``coverage``) and also reports its offline figures
-    (``coverage_offline``)."""
+    (``coverage_offline``). Each coverage has its 95 % interval, resampling whole tracks
+    (``coverage_ci95``; in brackets in the table)."""
     from probavoid.calibration import MODELS, CalibratedModel, PredictionModel, evaluate_model
     from probavoid.data.ethucy import load_ethucy
 
@@ -359,8 +360,10 @@ def predict(
 
     row("ADE [m]", f"{result['ade']:.3f}")
     row("FDE [m]", f"{result['fde']:.3f}")
+    ci = result["coverage_ci95"]
     for h, cov in result["coverage"].items():
-        row(f"coverage h={h}", f"{cov:.3f}", f"{offline[h]:.3f}" if offline else "")
+        value = f"{cov:.3f} [{ci[h][0]:.3f}–{ci[h][1]:.3f}]"
+        row(f"coverage h={h}", value, f"{offline[h]:.3f}" if offline else "")
     row("nominal", f"{result['nominal']:.3f}")
     row("NLL [nats]", nats(result["nll"]), nats(result["nll_offline"]) if offline else "")
     row("singular regions", f"{result['singular_fraction']:.3f}")

@@ -56,6 +56,7 @@ __all__ = [
     "nominal_coverage",
     "prediction_windows",
     "prediction_windows_at",
+    "window_tracks",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -100,6 +101,25 @@ def prediction_windows_at(
     return np.ascontiguousarray(windows, dtype=np.float64), frames.astype(np.int64)
 
 
+def window_tracks(recording: Recording, obs_len: int = 8, pred_len: int = 12) -> IntArray:
+    """``(W,)`` for each window of :func:`prediction_windows`, the index of its track in
+    ``recording.tracks``: the clusters of :func:`probavoid.stats.cluster_interval`."""
+    length = _positive_int(obs_len, "obs_len") + _positive_int(pred_len, "pred_len")
+    counts = [len(t) - length + 1 if len(t) >= length else 0 for t in recording.tracks]
+    return np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+
+
+def coverage_interval(
+    inside: NDArray[np.bool_], tracks: IntArray, hs: Sequence[int]
+) -> dict[str, list[float]]:
+    """95 % interval of the coverage at each horizon (columns of ``inside (W, len(hs))``),
+    resampling whole tracks (:func:`probavoid.stats.cluster_interval`)."""
+    from probavoid.stats import cluster_interval
+
+    ci = cluster_interval(inside, tracks)
+    return {str(int(h)): [float(lo), float(hi)] for h, (lo, hi) in zip(hs, ci, strict=True)}
+
+
 def evaluate_prediction(
     recording_or_path: Recording | str | os.PathLike[str],
     obs_len: int = 8,
@@ -123,7 +143,8 @@ def evaluate_prediction(
     Returns
     -------
     A JSON-ready dict: ``file``, ``windows`` (count), ``ade``, ``fde`` (metres),
-    ``coverage`` (``{"1": ..., ..., "12": ...}``, fractions in [0, 1]), ``nominal``,
+    ``coverage`` (``{"1": ..., ..., "12": ...}``, fractions in [0, 1]), ``coverage_ci95``
+    (``{"1": [low, high], ...}``: 95 % interval, resampling whole tracks), ``nominal``,
     ``k``, ``window``, ``obs_len``, ``pred_len``, ``dt``, ``tracks``.
 
     Raises
@@ -162,10 +183,11 @@ def evaluate_prediction(
     pred = np.stack([predict_mean(obs, h) for h in range(1, pred_len + 1)], axis=1)
     err = np.linalg.norm(pred - fut, axis=-1)  # (W, pred_len)
 
-    coverage: dict[str, float] = {}
-    for h in hs:
+    inside = np.empty((n, len(hs)), dtype=bool)
+    for i, h in enumerate(hs):
         region = predict_region(obs, window=window, k=k, horizon=h)
-        coverage[str(h)] = float(np.mean(region.contains(fut[:, h - 1])))
+        inside[:, i] = region.contains(fut[:, h - 1])
+    coverage = {str(h): float(inside[:, i].mean()) for i, h in enumerate(hs)}
 
     return {
         "file": label,
@@ -173,6 +195,7 @@ def evaluate_prediction(
         "ade": float(err.mean()),
         "fde": float(err[:, -1].mean()),
         "coverage": coverage,
+        "coverage_ci95": coverage_interval(inside, window_tracks(rec, obs_len, pred_len), hs),
         "nominal": nominal_coverage(k),
         "k": k,
         "window": window,
