@@ -52,6 +52,7 @@ from probavoid.prediction import predict_mean
 from probavoid.region import predict_region
 
 __all__ = [
+    "coverage_interval",
     "evaluate_prediction",
     "nominal_coverage",
     "prediction_windows",
@@ -114,7 +115,7 @@ def coverage_interval(
 ) -> dict[str, list[float]]:
     """95 % interval of the coverage at each horizon (columns of ``inside (W, len(hs))``),
     resampling whole tracks (:func:`probavoid.stats.cluster_interval`)."""
-    from probavoid.stats import cluster_interval
+    from probavoid.stats import cluster_interval  # on first use: it imports scipy
 
     ci = cluster_interval(inside, tracks)
     return {str(int(h)): [float(lo), float(hi)] for h, (lo, hi) in zip(hs, ci, strict=True)}
