@@ -42,3 +42,17 @@ def seconds_list(text: str) -> list[float]:
 def positive_list(text: str) -> list[float]:
     """``"20,60"`` -> ``[20.0, 60.0]``, each a number > 0."""
     return [_positive(v, "numbers") for v in text.split(",")]
+
+
+def add_seed_range(ap: argparse.ArgumentParser) -> None:
+    """``--first-seed``, ``--episodes`` and ``--seeds`` (a list instead of the range)."""
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--seeds", type=seeds, help="comma-separated seeds (instead of a range)")
+
+
+def seed_range(ap: argparse.ArgumentParser, args: argparse.Namespace) -> list[int]:
+    """The seeds :func:`add_seed_range` asked for; a bad range is a one-line usage error."""
+    if args.episodes < 1 or args.first_seed < 0:
+        ap.error("--episodes must be >= 1 and --first-seed >= 0")
+    return args.seeds or list(range(args.first_seed, args.first_seed + args.episodes))

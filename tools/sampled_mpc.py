@@ -34,7 +34,7 @@ import math
 from typing import Any
 
 import numpy as np
-from _args import seeds
+from _args import add_seed_range, seed_range
 from known_reach import law_disc
 from numba import njit
 from numpy.typing import NDArray
@@ -253,15 +253,11 @@ def outcomes(pattern: str, seed_list: list[int], planner: Planner) -> dict[str, 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pattern", default="multi", choices=PATTERNS)
-    ap.add_argument("--first-seed", type=int, default=0)
-    ap.add_argument("--episodes", type=int, default=1000)
-    ap.add_argument("--seeds", type=seeds, help="comma-separated seeds (instead of a range)")
+    add_seed_range(ap)
     ap.add_argument("--particles", default="law", choices=("law", "bootstrap"))
     ap.add_argument("--disc", default="law", choices=("law", "estimated"))
     args = ap.parse_args()
-    if args.episodes < 1 or args.first_seed < 0:
-        ap.error("--episodes must be >= 1 and --first-seed >= 0")
-    seed_list = args.seeds or list(range(args.first_seed, args.first_seed + args.episodes))
+    seed_list = seed_range(ap, args)
     planner = SampledMPC(args.pattern, particles=args.particles, disc=args.disc)
     print(
         f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}, futures "
