@@ -122,6 +122,9 @@ def test_a_bad_choice_is_refused() -> None:
         (["--particles", "oracle"], "invalid choice: 'oracle'"),
         (["--episodes", "0"], "--episodes must be >= 1"),
         (["--seeds", "1,x"], "comma-separated integers"),
+        (["--futures", "0"], "--futures: expected a whole number >= 1, got '0'"),
+        (["--horizon", "2.5"], "--horizon: expected a whole number >= 1"),
+        (["--lam", "-1"], "--lam: expected a number > 0, got '-1'"),
     ],
 )
 def test_bad_arguments_give_one_usage_line_and_exit_2(args, message) -> None:
@@ -134,3 +137,20 @@ def test_bad_arguments_give_one_usage_line_and_exit_2(args, message) -> None:
     assert proc.returncode == 2
     assert message in proc.stderr and "Traceback" not in proc.stderr
     assert proc.stdout == ""
+
+
+def test_budget_and_weight_reach_the_planner() -> None:
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(TOOLS / "sampled_mpc.py"),
+            *("--pattern", "linear", "--seeds", "0", "--futures", "8", "--horizon", "3"),
+            *("--lam", "5"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    head, result = proc.stdout.splitlines()
+    assert head == "linear, 1 seeds from 0, futures law x 8, horizon 3, lam 5, first-step disc law"
+    assert result.startswith("  0 collisions [], 0 stuck [], 0 timeouts; mean path")

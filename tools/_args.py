@@ -29,6 +29,22 @@ def _positive(text: str, what: str) -> float:
     return value
 
 
+def count(text: str) -> int:
+    """``"12"`` -> ``12``: a whole number >= 1; anything else is a one-line usage error."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def positive(text: str) -> float:
+    """``"40"`` -> ``40.0``: a number > 0; anything else is a one-line usage error."""
+    return _positive(text, "a number")
+
+
 def seconds(text: str) -> float:
     """``"12.5"`` -> ``12.5``: a duration > 0; anything else is a one-line usage error."""
     return _positive(text, "seconds")

@@ -34,7 +34,7 @@ import math
 from typing import Any
 
 import numpy as np
-from _args import add_seed_range, seed_range
+from _args import add_seed_range, count, positive, seed_range
 from known_reach import law_disc
 from numba import njit
 from numpy.typing import NDArray
@@ -256,12 +256,23 @@ def main() -> None:
     add_seed_range(ap)
     ap.add_argument("--particles", default="law", choices=("law", "bootstrap"))
     ap.add_argument("--disc", default="law", choices=("law", "estimated"))
+    ap.add_argument("--futures", type=count, default=128, help="sampled futures (128)")
+    ap.add_argument("--horizon", type=count, default=8, help="plan steps (8)")
+    ap.add_argument("--lam", type=positive, default=40.0, help="weight of the risk (40)")
     args = ap.parse_args()
     seed_list = seed_range(ap, args)
-    planner = SampledMPC(args.pattern, particles=args.particles, disc=args.disc)
+    planner = SampledMPC(
+        args.pattern,
+        particles=args.particles,
+        disc=args.disc,
+        futures=args.futures,
+        horizon=args.horizon,
+        lam=args.lam,
+    )
     print(
         f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}, futures "
-        f"{args.particles}, first-step disc {args.disc}",
+        f"{args.particles} x {args.futures}, horizon {args.horizon}, lam {args.lam:g}, "
+        f"first-step disc {args.disc}",
         flush=True,
     )
     by = outcomes(args.pattern, seed_list, planner)
