@@ -3,7 +3,8 @@
 ``predictive`` scores each candidate step by a rollout (hold the step, then head for the
 goal) against calibrated regions, with a worst-case check on the first step. This tries a
 different planner class on the erratic patterns (``random``, ``multi``), with nothing of
-``predictive``'s cost:
+``predictive``'s cost. It is the library's ``sampled`` planner
+(:mod:`probavoid.planners.sampled`), given the pattern's law where asked:
 
 - **plans**: a heading (32 of them) at full or half speed held for 1, 2, 3, 5 or 8 steps,
   then straight at the goal; standing still for as long; and straight at the goal.
@@ -36,11 +37,15 @@ from typing import Any
 import numpy as np
 from _args import add_seed_range, count, positive, seed_range
 from known_reach import law_disc
-from numba import njit
 from numpy.typing import NDArray
 
 from probavoid.planners.base import EpisodeInfo, Planner
-from probavoid.planners.predictive import PredictivePlanner
+from probavoid.planners.sampled import (  # noqa: F401  (the tests import them from here)
+    SampledPlanner,
+    first_step_clearance,
+    plan_risk,
+    robot_plans,
+)
 from probavoid.scenarios.paper import (
     _MULTI,
     _RANDOM,
@@ -56,92 +61,9 @@ from probavoid.sim.batch import simulate_batch
 FloatArray = NDArray[np.float64]
 
 
-@njit(cache=True)
-def plan_risk(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
-    """``(P,)``: for each robot plan ``(P, H+1, 2)``, the mean over the obstacle futures
-    ``(M, H+1, N, 2)`` of ``gamma ** (t - 1)`` for the first step ``t`` at which the plan
-    comes within ``reach`` of any obstacle (robot and obstacle moving straight over the
-    step), 0 for a future it never comes that close to."""
-    n_plans, h1, _ = plans.shape
-    n_fut, _, n_obs, _ = futures.shape
-    r2 = reach * reach
-    out = np.zeros(n_plans)
-    for p in range(n_plans):
-        acc = 0.0
-        for m in range(n_fut):
-            w = 1.0
-            for t in range(h1 - 1):
-                hit = False
-                for n in range(n_obs):
-                    r0x = futures[m, t, n, 0] - plans[p, t, 0]
-                    r0y = futures[m, t, n, 1] - plans[p, t, 1]
-                    dx = futures[m, t + 1, n, 0] - plans[p, t + 1, 0] - r0x
-                    dy = futures[m, t + 1, n, 1] - plans[p, t + 1, 1] - r0y
-                    dd = dx * dx + dy * dy
-                    s = 0.0
-                    if dd > 1e-12:
-                        s = min(1.0, max(0.0, -(r0x * dx + r0y * dy) / dd))
-                    qx = r0x + s * dx
-                    qy = r0y + s * dy
-                    if qx * qx + qy * qy < r2:
-                        hit = True
-                        break
-                if hit:
-                    acc += w
-                    break
-                w *= gamma
-        out[p] = acc / n_fut
-    return out
-
-
-def robot_plans(
-    x: FloatArray,
-    goal: FloatArray,
-    step: float,
-    horizon: int,
-    headings: int,
-    holds: tuple[int, ...],
-) -> FloatArray:
-    """``(P, horizon + 1, 2)`` robot positions: each heading at ``step`` and ``step / 2``
-    held for each of ``holds`` steps, standing still as long, then at ``step`` straight for
-    the goal (stopping on it); last, straight for the goal from the start."""
-    ang = np.linspace(0.0, 2 * np.pi, headings, endpoint=False)
-    a = np.concatenate([np.repeat(np.tile(ang, 2), len(holds)), np.zeros(len(holds) + 1)])
-    s = np.concatenate(
-        [np.repeat([step, step / 2], headings * len(holds)), np.zeros(len(holds) + 1)]
-    )
-    k = np.concatenate([np.tile(holds, 2 * headings), holds, [0]]).astype(np.float64)
-    t = np.arange(1, horizon + 1, dtype=np.float64)[None, :]
-    move = s[:, None] * np.stack([np.cos(a), np.sin(a)], -1)
-    held = x + np.minimum(t, k[:, None])[..., None] * move[:, None, :]
-    turn = x + k[:, None] * move
-    g = goal - turn
-    dist = np.hypot(g[:, 0], g[:, 1])
-    unit = g / np.maximum(dist, 1e-12)[:, None]
-    go = np.minimum(np.maximum(t - k[:, None], 0.0) * step, dist[:, None])
-    pos = held + go[..., None] * unit[:, None, :]
-    return np.concatenate([np.broadcast_to(x, (a.size, 1, 2)), pos], axis=1)
-
-
-def first_step_clearance(
-    x: FloatArray, first: FloatArray, pos: FloatArray, disc_c: FloatArray, disc_r: FloatArray
-) -> FloatArray:
-    """``(P,)`` the least centre distance, over the step and over every obstacle move into
-    its disc (offset ``disc_c (N, 2)``, radius ``disc_r (N,)``), between the robot going
-    ``x -> first (P, 2)`` and the obstacles going from ``pos (N, 2)``: at the fraction
-    ``tau`` of the step the obstacle is within ``tau * disc_r`` of ``pos + tau * disc_c``."""
-    tau = np.linspace(0.0, 1.0, 21)
-    move = first - x
-    q = (pos - x)[None, None] + tau[None, :, None, None] * (
-        disc_c[None, None] - move[:, None, None]
-    )
-    return (np.hypot(q[..., 0], q[..., 1]) - tau[None, :, None] * disc_r[None, None]).min(
-        axis=(1, 2)
-    )
-
-
-class SampledMPC(Planner):
-    """The paper suite's robot, planned as described in the module docstring."""
+class SampledMPC(SampledPlanner):
+    """The library's ``sampled`` planner on the paper suite, as described in the module
+    docstring: its futures and first-step disc from the pattern's law, or its own."""
 
     name = "sampled-mpc"
 
@@ -153,14 +75,15 @@ class SampledMPC(Planner):
         futures: int = 128,
         horizon: int = 8,
         lam: float = 40.0,
-        gamma: float = 0.85,
-        margin: float = 0.05,
-        headings: int = 32,
-        holds: tuple[int, ...] = (1, 2, 3, 5, 8),
         window: int = 20,
-        unknown: float = 1.5,
+        jitter: float = 1.0,
+        deadline: bool = False,
+        stuck_steps: int = 10,
+        progress_m: float = 0.1,
     ) -> None:
-        super().__init__()
+        super().__init__(
+            futures=futures, horizon=horizon, lam=lam, window=window, jitter=jitter
+        )
         if particles not in ("law", "bootstrap") or disc not in ("law", "estimated"):
             raise ValueError(f"particles law|bootstrap, disc law|estimated: {particles}, {disc}")
         obstacles = _MULTI if pattern == "multi" else _SINGLE
@@ -169,20 +92,16 @@ class SampledMPC(Planner):
         ahead, self.law_radius = law_disc(pattern)
         self.law_offset = ahead * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
         self.particles, self.disc = particles, disc
-        self.futures, self.horizon, self.lam, self.gamma = futures, horizon, lam, gamma
-        self.margin, self.headings, self.holds = margin, headings, holds
-        self.window, self.unknown = window, unknown
-        self.estimator = PredictivePlanner()
-        self.rng = np.random.default_rng(0)
+        self.deadline, self.stuck_steps, self.progress_m = deadline, stuck_steps, progress_m
+        self._step, self._best, self._best_step = 0, math.inf, 0
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
-        self.estimator.reset(info)
-        self.rng = np.random.default_rng(12345)
+        self._step, self._best, self._best_step = 0, math.inf, 0
 
     def law_moves(self, n: int) -> FloatArray:
         """``(M, H, n, 2)`` moves drawn from the pattern's law."""
-        shape = (self.futures, self.horizon, n)
+        shape = (self.n_futures, self.horizon, n)
         speed = (
             self.rng.uniform(0.0, MAX_SPEED, shape) if self.rand_speed else np.full(shape, SPEED)
         )
@@ -191,51 +110,52 @@ class SampledMPC(Planner):
         head = self.heading[None, None, :n] + np.radians(off)
         return speed[..., None] * np.stack([np.cos(head), np.sin(head)], -1)
 
-    def bootstrap_moves(self, histories: list[FloatArray]) -> FloatArray:
-        """``(M, H, N, 2)`` moves resampled from each obstacle's last ``window`` moves, with
-        a Gaussian jitter of ``max(sd n^-1/5, mean speed / (n + 1))``."""
-        m, h = self.futures, self.horizon
-        out = np.empty((m, h, len(histories), 2))
-        for i, hist in enumerate(histories):
-            moves = np.diff(hist, axis=0)[-self.window :]
-            n = len(moves)
-            if n == 0:  # seen once: anywhere within `unknown` of where it is
-                r = self.unknown * np.sqrt(self.rng.uniform(0.0, 1.0, (m, h)))
-                a = self.rng.uniform(0.0, 2 * np.pi, (m, h))
-                out[:, :, i] = np.stack([r * np.cos(a), r * np.sin(a)], -1)
-                continue
-            pick = moves[self.rng.integers(0, n, (m, h))]
-            sd = float(moves.std(axis=0).mean()) if n > 1 else 0.0
-            jitter = max(sd * n**-0.2, float(np.hypot(*moves.T).mean()) / (n + 1))
-            out[:, :, i] = pick + jitter * self.rng.standard_normal((m, h, 2))
-        return out
+    def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
+        if self.particles == "bootstrap":
+            return super().futures(histories, dt)
+        pos = np.array([h[-1] for h in histories])
+        moves = self.law_moves(len(histories))
+        start = np.broadcast_to(pos, (self.n_futures, 1, len(histories), 2))
+        return np.concatenate([start, pos + np.cumsum(moves, axis=1)], axis=1)
 
-    def plan(self, x: Any, goal: Any, histories: Any, dt: float | None = None) -> FloatArray:
-        x = np.asarray(x, dtype=np.float64)
-        goal = np.asarray(goal, dtype=np.float64)
-        hist = [np.asarray(h, dtype=np.float64) for h in histories]
-        step = self.info.speed * self.info.dt
-        pos = np.array([h[-1] for h in hist])
-        n = len(hist)
-        moves = self.law_moves(n) if self.particles == "law" else self.bootstrap_moves(hist)
-        fut = np.concatenate(
-            [np.broadcast_to(pos, (self.futures, 1, n, 2)), pos + np.cumsum(moves, axis=1)], 1
-        )
-        plans = robot_plans(x, goal, step, self.horizon, self.headings, self.holds)
-        reach = self.info.robot_radius + self.info.obstacle_radius
-        risk = plan_risk(
-            np.ascontiguousarray(plans), np.ascontiguousarray(fut), reach + self.margin, self.gamma
-        )
-        to_goal = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / step
-        cost = to_goal + self.lam * risk
-        if self.disc == "law":
-            disc_c, disc_r = self.law_offset[:n], np.full(n, self.law_radius + 1e-6)
-        else:
-            *_, disc_c, disc_r = self.estimator.obstacle_regions(hist, [1.0], self.info.dt)
-        clear = first_step_clearance(x, plans[:, 1], pos, disc_c, disc_r)
-        ok = clear >= reach + 1e-3
-        cost = np.where(ok, cost, np.inf) if ok.any() else -clear
-        return np.array(plans[int(np.argmin(cost)), 1])
+    def reach_discs(
+        self, histories: list[FloatArray], dt: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        if self.disc == "estimated":
+            return super().reach_discs(histories, dt)
+        n = len(histories)
+        pos = np.array([h[-1] for h in histories])
+        return pos, self.law_offset[:n], np.full(n, self.law_radius + 1e-6)
+
+    def misses_deadline(self, x: FloatArray, goal: FloatArray, plans: FloatArray) -> NDArray:
+        """``(P,)``: whether a plan fails to better the best distance to the goal so far by
+        ``progress_m`` before the suite's no-progress rule (``stuck_steps``) would end the
+        episode. It updates the best distance with ``x`` (call once per step). All false
+        while that deadline lies beyond the plans' horizon."""
+        d = float(np.hypot(*(goal - x)))
+        if self._step == 0:
+            self._best, self._best_step = d, 0
+        elif d < self._best - self.progress_m:
+            self._best, self._best_step = d, self._step
+        left = self._best_step + self.stuck_steps - self._step  # plan steps still allowed
+        self._step += 1
+        if left > plans.shape[1] - 1:
+            return np.zeros(plans.shape[0], dtype=bool)
+        ahead = np.hypot(*(goal - plans[:, 1 : left + 1]).transpose(2, 0, 1))
+        return ~(ahead < self._best - self.progress_m).any(axis=1)
+
+    def plan_cost(
+        self,
+        x: FloatArray,
+        goal: FloatArray,
+        plans: FloatArray,
+        histories: list[FloatArray],
+        dt: float,
+    ) -> FloatArray:
+        cost = super().plan_cost(x, goal, plans, histories, dt)
+        if self.deadline:  # a plan that ends the episode as stuck loses more than any risk
+            cost = cost + 1e3 * self.misses_deadline(x, goal, plans)
+        return cost
 
 
 def outcomes(pattern: str, seed_list: list[int], planner: Planner) -> dict[str, Any]:
@@ -259,6 +179,15 @@ def main() -> None:
     ap.add_argument("--futures", type=count, default=128, help="sampled futures (128)")
     ap.add_argument("--horizon", type=count, default=8, help="plan steps (8)")
     ap.add_argument("--lam", type=positive, default=40.0, help="weight of the risk (40)")
+    ap.add_argument("--window", type=count, default=20, help="moves resampled (20)")
+    ap.add_argument(
+        "--jitter", type=float, default=1.0, help="scale of the resampling jitter (1)"
+    )
+    ap.add_argument(
+        "--deadline",
+        action="store_true",
+        help="prefer any risk to a plan the 10 s no-progress rule would end as stuck",
+    )
     args = ap.parse_args()
     seed_list = seed_range(ap, args)
     planner = SampledMPC(
@@ -268,11 +197,15 @@ def main() -> None:
         futures=args.futures,
         horizon=args.horizon,
         lam=args.lam,
+        window=args.window,
+        jitter=args.jitter,
+        deadline=args.deadline,
     )
     print(
         f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}, futures "
-        f"{args.particles} x {args.futures}, horizon {args.horizon}, lam {args.lam:g}, "
-        f"first-step disc {args.disc}",
+        f"{args.particles} x {args.futures} (window {args.window}, jitter {args.jitter:g}), "
+        f"horizon {args.horizon}, lam {args.lam:g}, "
+        f"first-step disc {args.disc}{', deadline' if args.deadline else ''}",
         flush=True,
     )
     by = outcomes(args.pattern, seed_list, planner)

@@ -293,4 +293,4 @@ def _parameters(factory: Callable[..., Planner]) -> list[str]:
 
 def _load_builtin() -> None:
     # Importing the modules registers their planners.
-    from probavoid.planners import peers, potential, predictive, replay  # noqa: F401
+    from probavoid.planners import peers, potential, predictive, replay, sampled  # noqa: F401

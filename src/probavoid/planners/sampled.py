@@ -1,0 +1,267 @@
+"""``sampled``: a sampled, chance-constrained MPC over the obstacles' observed moves.
+
+A different planner class from ``predictive`` (no potential field): each step it scores a
+fixed set of short open-loop plans against sampled futures of every obstacle and takes
+the cheapest plan's first step.
+
+- **plans** (:func:`robot_plans`): each of ``headings`` directions at full and half speed,
+  held for each of ``holds`` steps, then straight at the goal at full speed (stopping on
+  it); standing still as long; and straight at the goal. ``horizon`` steps each.
+- **futures** (:meth:`SampledPlanner.futures`): ``futures`` paths of every obstacle over
+  the horizon, each step a move resampled from its last ``window`` observed moves (a
+  random walk with the obstacle's own distribution of moves), plus a Gaussian jitter of
+  ``jitter × max(sd n^-1/5, mean speed / (n + 1))`` for ``n`` moves seen. An obstacle
+  seen once may go anywhere within ``unknown_speed × dt`` each step.
+- **risk** (:func:`plan_risk`): the share of futures a plan hits — comes within both
+  radii plus ``margin``, swept over each step — each hit weighted ``gamma ** (t - 1)``
+  for the step ``t`` of its first contact (sooner is worse).
+- **cost**: the plan's mean distance to the goal over the horizon, per robot step
+  ``v dt``, plus ``lam`` × risk. Risk lies in ``[0, 1]``, so the cost is bounded and
+  never NaN, however many obstacles there are.
+- **first step**: it must pass a worst-case check against each obstacle's one-step reach
+  disc (:meth:`probavoid.planners.predictive.PredictivePlanner.obstacle_regions`), along
+  the whole step (:func:`first_step_clearance`). When no plan's first step passes, the one
+  of most clearance is taken.
+
+The futures are drawn from a generator seeded at every :meth:`SampledPlanner.reset`, so an
+episode replays exactly.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from probavoid._checks import positive, positive_int
+from probavoid.planners.base import EpisodeInfo, Planner, register_planner
+from probavoid.planners.predictive import PredictivePlanner
+
+__all__ = ["SampledPlanner", "plan_risk", "robot_plans", "first_step_clearance"]
+
+FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def plan_risk(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
+    """``(P,)``: for each robot plan ``(P, H+1, 2)``, the mean over the obstacle futures
+    ``(M, H+1, N, 2)`` of ``gamma ** (t - 1)`` for the first step ``t`` at which the plan
+    comes within ``reach`` of any obstacle (robot and obstacle moving straight over the
+    step), 0 for a future it never comes that close to."""
+    n_plans, h1, _ = plans.shape
+    n_fut, _, n_obs, _ = futures.shape
+    r2 = reach * reach
+    out = np.zeros(n_plans)
+    for p in range(n_plans):
+        acc = 0.0
+        for m in range(n_fut):
+            w = 1.0
+            for t in range(h1 - 1):
+                hit = False
+                for n in range(n_obs):
+                    r0x = futures[m, t, n, 0] - plans[p, t, 0]
+                    r0y = futures[m, t, n, 1] - plans[p, t, 1]
+                    dx = futures[m, t + 1, n, 0] - plans[p, t + 1, 0] - r0x
+                    dy = futures[m, t + 1, n, 1] - plans[p, t + 1, 1] - r0y
+                    dd = dx * dx + dy * dy
+                    s = 0.0
+                    if dd > 1e-12:
+                        s = min(1.0, max(0.0, -(r0x * dx + r0y * dy) / dd))
+                    qx = r0x + s * dx
+                    qy = r0y + s * dy
+                    if qx * qx + qy * qy < r2:
+                        hit = True
+                        break
+                if hit:
+                    acc += w
+                    break
+                w *= gamma
+        out[p] = acc / n_fut
+    return out
+
+
+def robot_plans(
+    x: FloatArray,
+    goal: FloatArray,
+    step: float,
+    horizon: int,
+    headings: int,
+    holds: tuple[int, ...],
+) -> FloatArray:
+    """``(P, horizon + 1, 2)`` robot positions: each heading at ``step`` and ``step / 2``
+    held for each of ``holds`` steps, standing still as long, then at ``step`` straight for
+    the goal (stopping on it); last, straight for the goal from the start."""
+    ang = np.linspace(0.0, 2 * np.pi, headings, endpoint=False)
+    a = np.concatenate([np.repeat(np.tile(ang, 2), len(holds)), np.zeros(len(holds) + 1)])
+    s = np.concatenate(
+        [np.repeat([step, step / 2], headings * len(holds)), np.zeros(len(holds) + 1)]
+    )
+    k = np.concatenate([np.tile(holds, 2 * headings), holds, [0]]).astype(np.float64)
+    t = np.arange(1, horizon + 1, dtype=np.float64)[None, :]
+    move = s[:, None] * np.stack([np.cos(a), np.sin(a)], -1)
+    held = x + np.minimum(t, k[:, None])[..., None] * move[:, None, :]
+    turn = x + k[:, None] * move
+    g = goal - turn
+    dist = np.hypot(g[:, 0], g[:, 1])
+    unit = g / np.maximum(dist, 1e-12)[:, None]
+    go = np.minimum(np.maximum(t - k[:, None], 0.0) * step, dist[:, None])
+    pos = held + go[..., None] * unit[:, None, :]
+    return np.concatenate([np.broadcast_to(x, (a.size, 1, 2)), pos], axis=1)
+
+
+def first_step_clearance(
+    x: FloatArray, first: FloatArray, pos: FloatArray, disc_c: FloatArray, disc_r: FloatArray
+) -> FloatArray:
+    """``(P,)`` the least centre distance, over the step and over every obstacle move into
+    its disc (offset ``disc_c (N, 2)``, radius ``disc_r (N,)``), between the robot going
+    ``x -> first (P, 2)`` and the obstacles going from ``pos (N, 2)``: at the fraction
+    ``tau`` of the step the obstacle is within ``tau * disc_r`` of ``pos + tau * disc_c``."""
+    tau = np.linspace(0.0, 1.0, 21)
+    move = first - x
+    q = (pos - x)[None, None] + tau[None, :, None, None] * (
+        disc_c[None, None] - move[:, None, None]
+    )
+    return (np.hypot(q[..., 0], q[..., 1]) - tau[None, :, None] * disc_r[None, None]).min(
+        axis=(1, 2)
+    )
+
+
+@register_planner("sampled")
+class SampledPlanner(Planner):
+    """The sampled, chance-constrained MPC of the module docstring.
+
+    Parameters
+    ----------
+    futures : sampled futures per obstacle (128).
+    horizon : plan length, steps (8).
+    lam : weight of the risk against the mean distance to the goal in steps (320).
+    gamma : per-step discount of a hit (0.85).
+    margin : metres added to both radii for a hit (0.05).
+    headings : plan directions (32).
+    holds : steps a direction is held before heading for the goal ((1, 2, 3, 5, 8)).
+    window : observed moves resampled (20).
+    jitter : scale of the resampling jitter (1).
+    unknown_speed : m/s an obstacle seen once may move at, in any direction (1.5).
+    seed : seed of the futures' generator, reset every episode.
+    """
+
+    parameters: ClassVar[tuple[str, ...]] = (
+        "futures", "horizon", "lam", "gamma", "margin", "headings", "holds", "window",
+        "jitter", "unknown_speed", "seed",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        futures: int = 128,
+        horizon: int = 8,
+        lam: float = 320.0,
+        gamma: float = 0.85,
+        margin: float = 0.05,
+        headings: int = 32,
+        holds: tuple[int, ...] | list[int] | str = (1, 2, 3, 5, 8),
+        window: int = 20,
+        jitter: float = 1.0,
+        unknown_speed: float = 1.5,
+        seed: int = 12345,
+    ) -> None:
+        super().__init__()
+        self.n_futures = positive_int(futures, "futures")
+        self.horizon = positive_int(horizon, "horizon")
+        self.lam = positive(lam, "lam", allow_zero=True)
+        self.gamma = positive(gamma, "gamma")
+        if self.gamma > 1:
+            raise ValueError(f"gamma: must be in (0, 1], got {gamma!r}")
+        self.margin = positive(margin, "margin", allow_zero=True)
+        self.headings = positive_int(headings, "headings")
+        self.holds = _parse_steps(holds)
+        self.window = positive_int(window, "window")
+        self.jitter = positive(jitter, "jitter", allow_zero=True)
+        self.unknown_speed = positive(unknown_speed, "unknown_speed", allow_zero=True)
+        self.seed = positive_int(seed, "seed", allow_zero=True)
+        self.estimator = PredictivePlanner()
+        self.rng = np.random.default_rng(self.seed)
+
+    def reset(self, info: EpisodeInfo | None = None) -> None:
+        super().reset(info)
+        self.estimator.reset(info)
+        self.rng = np.random.default_rng(self.seed)
+
+    def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
+        """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first."""
+        m, h, n = self.n_futures, self.horizon, len(histories)
+        moves = np.empty((m, h, n, 2))
+        pos = np.empty((n, 2))
+        for i, hist in enumerate(histories):
+            pos[i] = hist[-1]
+            seen = np.diff(hist, axis=0)[-self.window :]
+            k = len(seen)
+            if k == 0:  # seen once: anywhere within unknown_speed * dt each step
+                r = self.unknown_speed * dt * np.sqrt(self.rng.uniform(0.0, 1.0, (m, h)))
+                a = self.rng.uniform(0.0, 2 * np.pi, (m, h))
+                moves[:, :, i] = np.stack([r * np.cos(a), r * np.sin(a)], -1)
+                continue
+            pick = seen[self.rng.integers(0, k, (m, h))]
+            sd = float(seen.std(axis=0).mean()) if k > 1 else 0.0
+            scale = self.jitter * max(sd * k**-0.2, float(np.hypot(*seen.T).mean()) / (k + 1))
+            moves[:, :, i] = pick + scale * self.rng.standard_normal((m, h, 2))
+        start = np.broadcast_to(pos, (m, 1, n, 2))
+        return np.concatenate([start, pos + np.cumsum(moves, axis=1)], axis=1)
+
+    def reach_discs(
+        self, histories: list[FloatArray], dt: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Positions ``(N, 2)`` and the one-step reach discs (offsets ``(N, 2)``, radii
+        ``(N,)``) of the first-step check."""
+        pos, *_, disc_c, disc_r = self.estimator.obstacle_regions(histories, [1.0], dt)
+        return pos, disc_c, disc_r
+
+    def plan_cost(
+        self,
+        x: FloatArray,
+        goal: FloatArray,
+        plans: FloatArray,
+        histories: list[FloatArray],
+        dt: float,
+    ) -> FloatArray:
+        """``(P,)`` each plan's mean distance to the goal per ``v dt`` plus ``lam`` × risk."""
+        step = self.info.speed * dt
+        to_goal = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / step
+        reach = self.info.robot_radius + self.info.obstacle_radius + self.margin
+        fut = self.futures(histories, dt)
+        risk = plan_risk(np.ascontiguousarray(plans), np.ascontiguousarray(fut), reach, self.gamma)
+        return np.asarray(to_goal + self.lam * risk, dtype=np.float64)
+
+    def _plan(
+        self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
+    ) -> FloatArray:
+        step = self.info.speed * dt
+        plans = robot_plans(x, goal, step, self.horizon, self.headings, self.holds)
+        to_goal = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / step
+        if not histories:
+            return np.array(plans[int(np.argmin(to_goal)), 1])
+        reach = self.info.robot_radius + self.info.obstacle_radius
+        cost = self.plan_cost(x, goal, plans, histories, dt)
+        pos, disc_c, disc_r = self.reach_discs(histories, dt)
+        clear = first_step_clearance(x, plans[:, 1], pos, disc_c, disc_r)
+        ok = clear >= reach + 1e-3
+        cost = np.where(ok, cost, np.inf) if ok.any() else -clear
+        return np.array(plans[int(np.argmin(cost)), 1])
+
+
+def _parse_steps(holds: Any) -> tuple[int, ...]:
+    """Hold lengths in steps from a sequence or ``"1,2,3"``: each an integer >= 1."""
+    if isinstance(holds, str):
+        parts: list[Any] = [h for h in holds.replace(";", ",").split(",") if h.strip()]
+        try:
+            items: list[Any] = [float(h) for h in parts]
+        except ValueError:
+            raise ValueError(f"holds: expected integers >= 1, got {holds!r}") from None
+    elif isinstance(holds, tuple | list):
+        items = list(holds)
+    else:
+        items = [holds]
+    if not items:
+        raise ValueError(f"holds: expected integers >= 1, got {holds!r}")
+    return tuple(positive_int(h, "holds") for h in items)

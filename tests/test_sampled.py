@@ -1,0 +1,176 @@
+"""The ``sampled`` planner (:mod:`probavoid.planners.sampled`): its risk, plans, futures,
+first-step check and what it does in an episode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from probavoid.planners import EpisodeInfo, make_planner
+from probavoid.planners.sampled import (
+    SampledPlanner,
+    first_step_clearance,
+    plan_risk,
+    robot_plans,
+)
+from probavoid.scenarios.paper import paper_scenario
+from probavoid.sim.batch import simulate_batch
+from probavoid.sim.collision import swept_min_distance
+
+
+def test_the_risk_is_the_discounted_share_of_futures_hit_first() -> None:
+    plans = np.zeros((1, 4, 2))  # the robot stands at the origin for 3 steps
+    futures = np.zeros((2, 4, 1, 2))
+    # future 0 passes through the origin in step 2 (from (1, -1) to (-1, 1)), then leaves
+    futures[0, :, 0] = [[3.0, -3.0], [1.0, -1.0], [-1.0, 1.0], [-3.0, 3.0]]
+    futures[1, :, 0] = [[5.0, 5.0]] * 4  # future 1 stays 7 m away
+    risk = plan_risk(plans, futures, 0.6, 0.5)
+    assert risk[0] == pytest.approx(0.5 / 2)  # gamma ** (2 - 1), in one future of two
+
+
+def test_the_risk_matches_the_simulators_swept_distance() -> None:
+    rng = np.random.default_rng(3)
+    plans = np.cumsum(rng.uniform(-0.5, 0.5, (7, 6, 2)), axis=1)
+    futures = rng.uniform(-3.0, 3.0, (9, 1, 3, 2)) + np.cumsum(
+        rng.uniform(-0.7, 0.7, (9, 6, 3, 2)), axis=1
+    )
+    gamma = 0.8
+    d = swept_min_distance(
+        plans[:, None, :-1, None],
+        plans[:, None, 1:, None],
+        futures[None, :, :-1],
+        futures[None, :, 1:],
+    ).min(axis=-1)  # (P, M, H)
+    hit = d < 1.0
+    first = np.where(hit.any(axis=-1), hit.argmax(axis=-1), -1)
+    expected = np.where(first >= 0, gamma ** np.maximum(first, 0), 0.0).mean(axis=1)
+    np.testing.assert_allclose(plan_risk(plans, futures, 1.0, gamma), expected, rtol=1e-12)
+    assert 0 < expected.min() and expected.max() < 1  # the case tests something
+
+
+def test_the_plans_hold_a_heading_then_head_for_the_goal() -> None:
+    x, goal = np.array([0.0, 0.0]), np.array([3.0, 0.0])
+    plans = robot_plans(x, goal, 0.5, 8, 4, (1, 2))
+    assert plans.shape == (2 * 4 * 2 + 2 + 1, 9, 2)
+    np.testing.assert_allclose(plans[:, 0], 0.0)
+    # the last plan: straight at the goal, 0.5 m a step, and it stops on the goal
+    np.testing.assert_allclose(plans[-1, :, 0], [0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.0, 3.0])
+    # heading 90 deg at full speed held 2 steps: (0, 1), then 0.5 m a step towards the goal
+    up = plans[1 * 2 + 1]
+    np.testing.assert_allclose(up[1:3], [[0.0, 0.5], [0.0, 1.0]], atol=1e-12)
+    step = np.hypot(*np.diff(up[2:4], axis=0).T)
+    assert step[0] == pytest.approx(0.5)
+    # half speed: the same headings at 0.25 m
+    assert np.hypot(*plans[8, 1]) == pytest.approx(0.25)
+    # standing still for 2 steps, then going
+    np.testing.assert_allclose(plans[-2, :3], 0.0)
+    assert plans[-2, 3, 0] == pytest.approx(0.5)
+
+
+def test_the_first_step_clearance_takes_the_worst_move_in_the_disc() -> None:
+    x = np.array([0.0, 0.0])
+    first = np.array([[0.0, 0.0], [0.5, 0.0]])  # stand still; step towards the obstacle
+    pos = np.array([[2.0, 0.0]])
+    # the obstacle moves 0.5 m towards the robot, give or take 0.5 m: it can end 1 m away
+    clear = first_step_clearance(x, first, pos, np.array([[-0.5, 0.0]]), np.array([0.5]))
+    np.testing.assert_allclose(clear, [1.0, 0.5], atol=1e-12)
+
+
+def test_an_obstacle_seen_once_may_go_anywhere_within_the_unknown_speed() -> None:
+    planner = SampledPlanner(unknown_speed=1.5)
+    planner.reset(EpisodeInfo(dt=0.4))
+    fut = planner.futures([np.array([[1.0, 2.0]])], 0.4)
+    assert fut.shape == (128, 9, 1, 2)
+    np.testing.assert_allclose(fut[:, 0, 0], [[1.0, 2.0]] * 128)
+    moves = np.diff(fut, axis=1)
+    r = np.hypot(moves[..., 0], moves[..., 1])
+    assert r.max() <= 1.5 * 0.4 and r.max() > 0.55
+    a = np.arctan2(moves[..., 1], moves[..., 0])
+    assert a.min() < -3.0 and a.max() > 3.0  # every direction
+
+
+def test_the_futures_resample_the_moves_seen() -> None:
+    # an obstacle seen walking 0.3 m a step along x, then 0.1 m along y: every sampled
+    # move is one of the two, give or take the jitter (scale 0 here)
+    hist = np.cumsum([[0.0, 0.0], [0.3, 0.0], [0.3, 0.0], [0.0, 0.1]], axis=0)
+    planner = SampledPlanner(jitter=0.0, futures=400)
+    planner.reset(EpisodeInfo())
+    moves = np.diff(planner.futures([hist], 1.0), axis=1).reshape(-1, 2)
+    seen = np.array([[0.3, 0.0], [0.0, 0.1]])
+    assert np.min(np.hypot(*(moves[:, None] - seen[None]).transpose(2, 0, 1)), axis=1).max() < 1e-12
+    share = np.mean(moves[:, 0] > 0.1)
+    assert 0.6 < share < 0.73  # two of the three moves seen are along x
+    # only the last `window` moves count
+    planner = SampledPlanner(jitter=0.0, window=1)
+    planner.reset(EpisodeInfo())
+    moves = np.diff(planner.futures([hist], 1.0), axis=1).reshape(-1, 2)
+    np.testing.assert_allclose(moves, [[0.0, 0.1]] * len(moves), atol=1e-12)
+
+
+def test_an_episode_replays_exactly() -> None:
+    planner = make_planner("sampled")
+    a = simulate_batch(paper_scenario("random"), planner, [3])[0]
+    b = simulate_batch(paper_scenario("random"), planner, [3])[0]
+    np.testing.assert_array_equal(a.robot, b.robot)
+    assert len(a.robot) > 20  # a whole episode, not a stub
+
+
+def test_without_obstacles_it_walks_straight_to_the_goal() -> None:
+    planner = make_planner("sampled")
+    planner.reset(EpisodeInfo(speed=0.5, dt=1.0))
+    step = planner.plan(np.zeros(2), np.array([3.0, 4.0]), [])
+    np.testing.assert_allclose(step, [0.3, 0.4], atol=1e-12)
+    near = planner.plan(np.array([2.9, 3.9]), np.array([3.0, 4.0]), [])
+    np.testing.assert_allclose(near, [3.0, 4.0], atol=1e-12)  # steps onto the goal
+
+
+def test_it_sidesteps_a_head_on_obstacle_and_keeps_clear() -> None:
+    # an obstacle walking straight at the robot, 0.5 m a step, 3 m away
+    planner = make_planner("sampled")
+    planner.reset(EpisodeInfo(speed=0.5, dt=1.0))
+    hist = np.array([[5.5 - 0.5 * i, 0.0] for i in range(6)])  # ends at (3, 0)
+    step = planner.plan(np.zeros(2), np.array([10.0, 0.0]), [hist])
+    assert np.hypot(*step) <= 0.5 + 1e-12
+    # it does not walk on into the obstacle's path: 1 s on, the obstacle is at 2.5 m
+    assert np.hypot(*(step - [2.5, 0.0])) > 0.6
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=6),
+    st.floats(0.0, 1e6),
+)
+def test_any_crowd_gives_a_finite_step_within_reach(points, lam) -> None:
+    planner = SampledPlanner(lam=lam, futures=16)
+    planner.reset(EpisodeInfo(speed=1.0, dt=0.25))
+    hists = [np.array([[px, py], [px + 0.1, py]]) for px, py in points]
+    step = planner.plan(np.zeros(2), np.array([0.0, 4.0]), hists)
+    assert np.all(np.isfinite(step)) and np.hypot(*step) <= 0.25 + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"futures": 0}, "futures"),
+        ({"horizon": 1.5}, "horizon"),
+        ({"lam": -1.0}, "lam"),
+        ({"gamma": 1.5}, "gamma"),
+        ({"holds": "1,x"}, "holds"),
+        ({"holds": [0]}, "holds"),
+        ({"window": 0}, "window"),
+        ({"unknown_speed": float("nan")}, "unknown_speed"),
+    ],
+)
+def test_bad_parameters_name_the_field(params, field) -> None:
+    with pytest.raises(ValueError, match=f"^{field}:"):
+        make_planner("sampled", **params)
+
+
+def test_seed_1150_which_predictive_collides_on() -> None:
+    r = simulate_batch(paper_scenario("random"), make_planner("sampled"), [1150])[0]
+    assert r.status == "success" and r.min_clearance > 0
+    assert r.path_length > 10 * math.sqrt(2)
