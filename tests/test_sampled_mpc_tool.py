@@ -109,3 +109,20 @@ def test_the_deadline_follows_the_suites_no_progress_rule() -> None:
     mpc.misses_deadline(x, goal, plans)
     creep = np.array([[0.0, 0.0], [0.05, 0.0], [0.05, 0.0]])
     assert mpc.misses_deadline(x, goal, np.stack([creep, walk])).tolist() == [True, False]
+
+
+def test_a_head_start_gives_each_obstacle_earlier_moves_by_the_law() -> None:
+    mpc = SampledMPC("multi", head_start=12)
+    mpc.reset(EpisodeInfo())
+    before = mpc._before
+    assert before.shape == (3, 12, 2)
+    speed = np.hypot(before[..., 0], before[..., 1])
+    assert speed.max() <= 1.0
+    heading = np.degrees(np.arctan2(before[..., 1], before[..., 0]))
+    off = (heading - np.array([135.0, -45.0, 225.0])[:, None] + 180.0) % 360.0 - 180.0
+    assert np.abs(off).max() <= 60.0 + 1e-9
+    # the same earlier moves in every replay of an episode
+    again = SampledMPC("multi", head_start=12)
+    again.reset(EpisodeInfo())
+    np.testing.assert_array_equal(again._before, before)
+    assert SampledMPC("multi")._before.shape == (3, 0, 2)

@@ -20,10 +20,17 @@ different planner class on the erratic patterns (``random``, ``multi``), with no
   ``tools/known_reach.py``) or ``predictive``'s estimate (``--disc estimated``). When no
   first step passes, the one of most clearance against the discs.
 
+Options: ``--futures``, ``--horizon`` and ``--lam`` set the budget and the weight of the
+risk (the tool's default ``lam`` is 40, the library planner's 320); ``--window`` and
+``--jitter`` the resampling; ``--deadline`` makes the robot prefer any risk to a plan the
+suite's 10 s no-progress rule would end as stuck; ``--head-start K`` shows the robot ``K``
+earlier moves of each obstacle, drawn from the law, as if it had watched them before the
+episode.
+
 It changes nothing in the planner or the benchmark. It prints the collisions and stuck
 episodes and the mean path of the successes::
 
-    python tools/sampled_mpc.py --pattern multi --episodes 1000
+    python tools/sampled_mpc.py --pattern multi --episodes 1000 --lam 320
     python tools/sampled_mpc.py --pattern random --first-seed 1000 --episodes 2000 \\
         --particles bootstrap --disc estimated
 """
@@ -80,6 +87,7 @@ class SampledMPC(SampledPlanner):
         deadline: bool = False,
         stuck_steps: int = 10,
         progress_m: float = 0.1,
+        head_start: int = 0,
     ) -> None:
         super().__init__(
             futures=futures, horizon=horizon, lam=lam, window=window, jitter=jitter
@@ -94,10 +102,26 @@ class SampledMPC(SampledPlanner):
         self.particles, self.disc = particles, disc
         self.deadline, self.stuck_steps, self.progress_m = deadline, stuck_steps, progress_m
         self._step, self._best, self._best_step = 0, math.inf, 0
+        self.head_start = head_start
+        self._before = np.zeros((len(obstacles), 0, 2))
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
         self._step, self._best, self._best_step = 0, math.inf, 0
+        # the moves each obstacle made, by the law, before the episode (--head-start)
+        n, k = len(self.heading), self.head_start
+        draws = [self.law_moves(n)[0] for _ in range(-(-k // self.horizon))]
+        self._before = np.concatenate(draws, 0)[:k].transpose(1, 0, 2) if k else np.zeros((n, 0, 2))
+
+    def _plan(
+        self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
+    ) -> FloatArray:
+        if self.head_start:  # as if each obstacle had been seen making its earlier moves
+            histories = [
+                np.concatenate([h[0] - np.cumsum(self._before[i][::-1], 0)[::-1], h])
+                for i, h in enumerate(histories)
+            ]
+        return super()._plan(x, goal, histories, dt)
 
     def law_moves(self, n: int) -> FloatArray:
         """``(M, H, n, 2)`` moves drawn from the pattern's law."""
@@ -184,6 +208,12 @@ def main() -> None:
         "--jitter", type=float, default=1.0, help="scale of the resampling jitter (1)"
     )
     ap.add_argument(
+        "--head-start",
+        type=int,
+        default=0,
+        help="law moves each obstacle is seen making before the episode (0)",
+    )
+    ap.add_argument(
         "--deadline",
         action="store_true",
         help="prefer any risk to a plan the 10 s no-progress rule would end as stuck",
@@ -200,12 +230,14 @@ def main() -> None:
         window=args.window,
         jitter=args.jitter,
         deadline=args.deadline,
+        head_start=args.head_start,
     )
     print(
         f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}, futures "
         f"{args.particles} x {args.futures} (window {args.window}, jitter {args.jitter:g}), "
         f"horizon {args.horizon}, lam {args.lam:g}, "
-        f"first-step disc {args.disc}{', deadline' if args.deadline else ''}",
+        f"first-step disc {args.disc}{', deadline' if args.deadline else ''}"
+        f"{f', head start {args.head_start}' if args.head_start else ''}",
         flush=True,
     )
     by = outcomes(args.pattern, seed_list, planner)
