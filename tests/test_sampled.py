@@ -174,3 +174,28 @@ def test_seed_1150_which_predictive_collides_on() -> None:
     r = simulate_batch(paper_scenario("random"), make_planner("sampled"), [1150])[0]
     assert r.status == "success" and r.min_clearance > 0
     assert r.path_length > 10 * math.sqrt(2)
+
+
+def test_polar_moves_keep_within_the_widened_ranges_seen() -> None:
+    # three moves seen: speeds 0.2, 0.4, 0.6 m at headings 80, 90, 100 deg
+    ang = np.radians([80.0, 90.0, 100.0])
+    speed = np.array([0.2, 0.4, 0.6])
+    seen = np.stack([speed * np.cos(ang), speed * np.sin(ang)], -1)
+    hist = np.concatenate([np.zeros((1, 2)), np.cumsum(seen, axis=0)])
+    planner = SampledPlanner(model="polar", futures=500)
+    planner.reset(EpisodeInfo())
+    moves = np.diff(planner.futures([hist], 1.0), axis=1).reshape(-1, 2)
+    s = np.hypot(moves[:, 0], moves[:, 1])
+    a = np.degrees(np.arctan2(moves[:, 1], moves[:, 0]))
+    # each range widened by range / (k - 1) = half of it at both ends
+    assert s.min() >= 0.0 and s.max() <= 0.8 + 1e-12
+    assert s.min() < 0.02 and s.max() > 0.78
+    assert a.min() >= 70.0 - 1e-9 and a.max() <= 110.0 + 1e-9
+    assert a.min() < 71.0 and a.max() > 109.0
+    # it never moves backwards (y < 0), as a resampled move with jitter may
+    assert moves[:, 1].min() >= 0.0
+
+
+def test_an_unknown_model_is_refused() -> None:
+    with pytest.raises(ValueError, match="^model: expected 'resample' or 'polar'"):
+        make_planner("sampled", model="kalman")

@@ -88,9 +88,10 @@ class SampledMPC(SampledPlanner):
         stuck_steps: int = 10,
         progress_m: float = 0.1,
         head_start: int = 0,
+        model: str = "resample",
     ) -> None:
         super().__init__(
-            futures=futures, horizon=horizon, lam=lam, window=window, jitter=jitter
+            futures=futures, horizon=horizon, lam=lam, window=window, jitter=jitter, model=model
         )
         if particles not in ("law", "bootstrap") or disc not in ("law", "estimated"):
             raise ValueError(f"particles law|bootstrap, disc law|estimated: {particles}, {disc}")
@@ -208,6 +209,12 @@ def main() -> None:
         "--jitter", type=float, default=1.0, help="scale of the resampling jitter (1)"
     )
     ap.add_argument(
+        "--model",
+        default="resample",
+        choices=("resample", "polar"),
+        help="how --particles bootstrap draws a move (resample)",
+    )
+    ap.add_argument(
         "--head-start",
         type=int,
         default=0,
@@ -231,13 +238,15 @@ def main() -> None:
         jitter=args.jitter,
         deadline=args.deadline,
         head_start=args.head_start,
+        model=args.model,
     )
     print(
         f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}, futures "
         f"{args.particles} x {args.futures} (window {args.window}, jitter {args.jitter:g}), "
         f"horizon {args.horizon}, lam {args.lam:g}, "
         f"first-step disc {args.disc}{', deadline' if args.deadline else ''}"
-        f"{f', head start {args.head_start}' if args.head_start else ''}",
+        f"{f', head start {args.head_start}' if args.head_start else ''}"
+        f"{', polar moves' if args.model == 'polar' else ''}",
         flush=True,
     )
     by = outcomes(args.pattern, seed_list, planner)

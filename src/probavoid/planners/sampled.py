@@ -29,6 +29,7 @@ episode replays exactly.
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -149,7 +150,7 @@ class SampledPlanner(Planner):
 
     parameters: ClassVar[tuple[str, ...]] = (
         "futures", "horizon", "lam", "gamma", "margin", "headings", "holds", "window",
-        "jitter", "unknown_speed", "seed",
+        "jitter", "unknown_speed", "seed", "model",
     )  # fmt: skip
 
     def __init__(
@@ -165,6 +166,7 @@ class SampledPlanner(Planner):
         jitter: float = 1.0,
         unknown_speed: float = 1.5,
         seed: int = 12345,
+        model: str = "resample",
     ) -> None:
         super().__init__()
         self.n_futures = positive_int(futures, "futures")
@@ -180,6 +182,9 @@ class SampledPlanner(Planner):
         self.jitter = positive(jitter, "jitter", allow_zero=True)
         self.unknown_speed = positive(unknown_speed, "unknown_speed", allow_zero=True)
         self.seed = positive_int(seed, "seed", allow_zero=True)
+        if model not in ("resample", "polar"):
+            raise ValueError(f"model: expected 'resample' or 'polar', got {model!r}")
+        self.model = model
         self.estimator = PredictivePlanner()
         self.rng = np.random.default_rng(self.seed)
 
@@ -202,12 +207,32 @@ class SampledPlanner(Planner):
                 a = self.rng.uniform(0.0, 2 * np.pi, (m, h))
                 moves[:, :, i] = np.stack([r * np.cos(a), r * np.sin(a)], -1)
                 continue
+            if self.model == "polar" and k >= 2:
+                moves[:, :, i] = self._polar_moves(seen, (m, h))
+                continue
             pick = seen[self.rng.integers(0, k, (m, h))]
             sd = float(seen.std(axis=0).mean()) if k > 1 else 0.0
             scale = self.jitter * max(sd * k**-0.2, float(np.hypot(*seen.T).mean()) / (k + 1))
             moves[:, :, i] = pick + scale * self.rng.standard_normal((m, h, 2))
         start = np.broadcast_to(pos, (m, 1, n, 2))
         return np.concatenate([start, pos + np.cumsum(moves, axis=1)], axis=1)
+
+    def _polar_moves(self, seen: FloatArray, shape: tuple[int, int]) -> FloatArray:
+        """Moves with speed and heading drawn independently and uniformly between the least
+        and the greatest seen, each range widened by ``range / (k - 1)`` at both ends for
+        ``k`` moves seen (the unbiased estimate of a uniform law's support); headings
+        relative to the mean direction of the moves seen, speeds at least 0."""
+        k = len(seen)
+        speed = np.hypot(seen[:, 0], seen[:, 1])
+        mean = seen.sum(axis=0)
+        ref = math.atan2(mean[1], mean[0]) if np.hypot(*mean) > 1e-12 else 0.0
+        rel = (np.arctan2(seen[:, 1], seen[:, 0]) - ref + np.pi) % (2 * np.pi) - np.pi
+        lo_s, hi_s = float(speed.min()), float(speed.max())
+        lo_h, hi_h = float(rel.min()), float(rel.max())
+        ws, wh = (hi_s - lo_s) / (k - 1), (hi_h - lo_h) / (k - 1)
+        s = self.rng.uniform(max(lo_s - ws, 0.0), hi_s + ws, shape)
+        a = ref + self.rng.uniform(max(lo_h - wh, -np.pi), min(hi_h + wh, np.pi), shape)
+        return np.stack([s * np.cos(a), s * np.sin(a)], -1)
 
     def reach_discs(
         self, histories: list[FloatArray], dt: float
