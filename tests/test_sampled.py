@@ -97,7 +97,7 @@ def test_the_futures_resample_the_moves_seen() -> None:
     # an obstacle seen walking 0.3 m a step along x, then 0.1 m along y: every sampled
     # move is one of the two, give or take the jitter (scale 0 here)
     hist = np.cumsum([[0.0, 0.0], [0.3, 0.0], [0.3, 0.0], [0.0, 0.1]], axis=0)
-    planner = SampledPlanner(jitter=0.0, futures=400)
+    planner = SampledPlanner(jitter=0.0, futures=400, model="resample")
     planner.reset(EpisodeInfo())
     moves = np.diff(planner.futures([hist], 1.0), axis=1).reshape(-1, 2)
     seen = np.array([[0.3, 0.0], [0.0, 0.1]])
@@ -105,7 +105,7 @@ def test_the_futures_resample_the_moves_seen() -> None:
     share = np.mean(moves[:, 0] > 0.1)
     assert 0.6 < share < 0.73  # two of the three moves seen are along x
     # only the last `window` moves count
-    planner = SampledPlanner(jitter=0.0, window=1)
+    planner = SampledPlanner(jitter=0.0, window=1, model="resample")
     planner.reset(EpisodeInfo())
     moves = np.diff(planner.futures([hist], 1.0), axis=1).reshape(-1, 2)
     np.testing.assert_allclose(moves, [[0.0, 0.1]] * len(moves), atol=1e-12)
@@ -199,3 +199,35 @@ def test_polar_moves_keep_within_the_widened_ranges_seen() -> None:
 def test_an_unknown_model_is_refused() -> None:
     with pytest.raises(ValueError, match="^model: expected 'resample' or 'polar'"):
         make_planner("sampled", model="kalman")
+
+
+def test_the_deadline_follows_the_suites_no_progress_rule() -> None:
+    # dt 1 s, a 5 s watchdog (the simulator's least): 5 steps without 0.1 m of progress
+    planner = SampledPlanner(deadline_s=5.0, progress_m=0.1)
+    planner.reset(EpisodeInfo())
+    assert planner.deadline_steps(1.0) == 5 and planner.deadline_steps(0.4) == 13
+    assert SampledPlanner(deadline_s=2.0).deadline_steps(1.0) == 5
+    goal = np.array([10.0, 0.0])
+    # two plans over 4 steps: one waits, one creeps 0.05 m then walks 0.5 m a step
+    wait = np.zeros((5, 2))
+    creep = np.array([[0.0, 0.0], [0.05, 0.0], [0.05, 0.0], [0.05, 0.0], [0.55, 0.0]])
+    plans = np.stack([wait, creep])
+    x = np.zeros(2)
+    # step 0 sets the best (10 m); the deadline (step 5) is beyond the 4-step horizon
+    assert not planner.misses_deadline(x, goal, plans, 1.0).any()
+    # step 1, still 10 m: 4 plan steps are left, and the creeping plan gains 0.55 m by then
+    assert planner.misses_deadline(x, goal, plans, 1.0).tolist() == [True, False]
+    # step 2: 3 plan steps are left, in which the creeping plan gains only 0.05 m
+    assert planner.misses_deadline(x, goal, plans, 1.0).tolist() == [True, True]
+    # a step that betters the best by more than 0.1 m resets the clock
+    ahead = np.array([0.2, 0.0])
+    assert not planner.misses_deadline(ahead, goal, plans + ahead, 1.0).any()
+    # the cost: either plan's distance and risk, plus 1000 for missing the deadline
+    planner.reset(EpisodeInfo())
+    for _ in range(3):
+        cost = planner.plan_cost(x, goal, plans, [], 1.0)
+    dist = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / 0.5
+    np.testing.assert_allclose(cost, dist + [1e3, 1e3])
+    off = SampledPlanner(deadline_s=0.0)
+    off.reset(EpisodeInfo())
+    np.testing.assert_allclose(off.plan_cost(x, goal, plans, [], 1.0), dist)

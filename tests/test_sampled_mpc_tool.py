@@ -84,33 +84,6 @@ def test_budget_and_weight_reach_the_planner() -> None:
     assert result.startswith("  0 collisions [], 0 stuck [], 0 timeouts; mean path")
 
 
-def test_the_deadline_follows_the_suites_no_progress_rule() -> None:
-    mpc = SampledMPC("random", deadline=True, stuck_steps=3, progress_m=0.1)
-    mpc.reset(EpisodeInfo())
-    goal = np.array([10.0, 0.0])
-    # two plans over 2 steps from the origin: one waits, one walks 0.5 m a step at the goal
-    wait = np.zeros((3, 2))
-    walk = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
-    plans = np.stack([wait, walk])
-    x = np.zeros(2)
-    # step 0 sets the best (10 m); the deadline (step 3) is beyond the 2-step horizon
-    assert not mpc.misses_deadline(x, goal, plans).any()
-    # step 1, still 10 m away: the rule ends the episode after step 3, two plan steps on
-    assert mpc.misses_deadline(x, goal, plans).tolist() == [True, False]
-    # step 2, having backed off to 10.05 m: one plan step is left, and walking 0.5 m
-    # reaches 9.55 m, better than 10 - 0.1
-    back = np.array([-0.05, 0.0])
-    assert mpc.misses_deadline(back, goal, plans + back).tolist() == [True, False]
-    # a step that betters the best by more than 0.1 m resets the clock
-    ahead = np.array([0.2, 0.0])
-    assert not mpc.misses_deadline(ahead, goal, plans + ahead).any()
-    # and a plan that only gains 0.05 m by the deadline misses it
-    mpc.reset(EpisodeInfo())
-    mpc.misses_deadline(x, goal, plans)
-    creep = np.array([[0.0, 0.0], [0.05, 0.0], [0.05, 0.0]])
-    assert mpc.misses_deadline(x, goal, np.stack([creep, walk])).tolist() == [True, False]
-
-
 def test_a_head_start_gives_each_obstacle_earlier_moves_by_the_law() -> None:
     mpc = SampledMPC("multi", head_start=12)
     mpc.reset(EpisodeInfo())

@@ -85,13 +85,17 @@ class SampledMPC(SampledPlanner):
         window: int = 20,
         jitter: float = 1.0,
         deadline: bool = False,
-        stuck_steps: int = 10,
-        progress_m: float = 0.1,
         head_start: int = 0,
         model: str = "resample",
     ) -> None:
         super().__init__(
-            futures=futures, horizon=horizon, lam=lam, window=window, jitter=jitter, model=model
+            futures=futures,
+            horizon=horizon,
+            lam=lam,
+            window=window,
+            jitter=jitter,
+            model=model,
+            deadline_s=10.0 if deadline else 0.0,
         )
         if particles not in ("law", "bootstrap") or disc not in ("law", "estimated"):
             raise ValueError(f"particles law|bootstrap, disc law|estimated: {particles}, {disc}")
@@ -101,14 +105,11 @@ class SampledMPC(SampledPlanner):
         ahead, self.law_radius = law_disc(pattern)
         self.law_offset = ahead * np.stack([np.cos(self.heading), np.sin(self.heading)], -1)
         self.particles, self.disc = particles, disc
-        self.deadline, self.stuck_steps, self.progress_m = deadline, stuck_steps, progress_m
-        self._step, self._best, self._best_step = 0, math.inf, 0
         self.head_start = head_start
         self._before = np.zeros((len(obstacles), 0, 2))
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
-        self._step, self._best, self._best_step = 0, math.inf, 0
         # the moves each obstacle made, by the law, before the episode (--head-start)
         n, k = len(self.heading), self.head_start
         draws = [self.law_moves(n)[0] for _ in range(-(-k // self.horizon))]
@@ -151,36 +152,6 @@ class SampledMPC(SampledPlanner):
         n = len(histories)
         pos = np.array([h[-1] for h in histories])
         return pos, self.law_offset[:n], np.full(n, self.law_radius + 1e-6)
-
-    def misses_deadline(self, x: FloatArray, goal: FloatArray, plans: FloatArray) -> NDArray:
-        """``(P,)``: whether a plan fails to better the best distance to the goal so far by
-        ``progress_m`` before the suite's no-progress rule (``stuck_steps``) would end the
-        episode. It updates the best distance with ``x`` (call once per step). All false
-        while that deadline lies beyond the plans' horizon."""
-        d = float(np.hypot(*(goal - x)))
-        if self._step == 0:
-            self._best, self._best_step = d, 0
-        elif d < self._best - self.progress_m:
-            self._best, self._best_step = d, self._step
-        left = self._best_step + self.stuck_steps - self._step  # plan steps still allowed
-        self._step += 1
-        if left > plans.shape[1] - 1:
-            return np.zeros(plans.shape[0], dtype=bool)
-        ahead = np.hypot(*(goal - plans[:, 1 : left + 1]).transpose(2, 0, 1))
-        return ~(ahead < self._best - self.progress_m).any(axis=1)
-
-    def plan_cost(
-        self,
-        x: FloatArray,
-        goal: FloatArray,
-        plans: FloatArray,
-        histories: list[FloatArray],
-        dt: float,
-    ) -> FloatArray:
-        cost = super().plan_cost(x, goal, plans, histories, dt)
-        if self.deadline:  # a plan that ends the episode as stuck loses more than any risk
-            cost = cost + 1e3 * self.misses_deadline(x, goal, plans)
-        return cost
 
 
 def outcomes(pattern: str, seed_list: list[int], planner: Planner) -> dict[str, Any]:

@@ -8,16 +8,26 @@ the cheapest plan's first step.
   held for each of ``holds`` steps, then straight at the goal at full speed (stopping on
   it); standing still as long; and straight at the goal. ``horizon`` steps each.
 - **futures** (:meth:`SampledPlanner.futures`): ``futures`` paths of every obstacle over
-  the horizon, each step a move resampled from its last ``window`` observed moves (a
-  random walk with the obstacle's own distribution of moves), plus a Gaussian jitter of
-  ``jitter × max(sd n^-1/5, mean speed / (n + 1))`` for ``n`` moves seen. An obstacle
-  seen once may go anywhere within ``unknown_speed × dt`` each step.
+  the horizon, a move drawn afresh each step from what its last ``window`` observed moves
+  say (a random walk with the obstacle's own distribution of moves):
+  ``model="polar"`` (default) draws the speed and the heading (relative to the mean
+  direction seen) independently and uniformly between the least and the greatest seen,
+  each range widened by ``range / (k - 1)`` at both ends for ``k`` moves seen — so an
+  obstacle that has only ever moved forwards is never sampled moving back;
+  ``model="resample"`` resamples the moves seen, plus a Gaussian jitter of ``jitter ×
+  max(sd k^-1/5, mean speed / (k + 1))``. With one move seen, ``polar`` resamples too.
+  An obstacle seen once may go anywhere within ``unknown_speed × dt`` each step.
 - **risk** (:func:`plan_risk`): the share of futures a plan hits — comes within both
   radii plus ``margin``, swept over each step — each hit weighted ``gamma ** (t - 1)``
   for the step ``t`` of its first contact (sooner is worse).
 - **cost**: the plan's mean distance to the goal over the horizon, per robot step
   ``v dt``, plus ``lam`` × risk. Risk lies in ``[0, 1]``, so the cost is bounded and
   never NaN, however many obstacles there are.
+- **deadline**: the robot's watchdog ends an episode as ``stuck`` after ``deadline_s``
+  without bettering its best distance to the goal by ``progress_m`` (the suites' rule,
+  10 s and 0.1 m). Once that deadline falls within the horizon, a plan that would not
+  make the progress in time costs ``DEADLINE_COST`` more: a certain failure loses to any
+  risk. ``deadline_s=0`` switches it off.
 - **first step**: it must pass a worst-case check against each obstacle's one-step reach
   disc (:meth:`probavoid.planners.predictive.PredictivePlanner.obstacle_regions`), along
   the whole step (:func:`first_step_clearance`). When no plan's first step passes, the one
@@ -43,6 +53,7 @@ from probavoid.planners.predictive import PredictivePlanner
 __all__ = ["SampledPlanner", "plan_risk", "robot_plans", "first_step_clearance"]
 
 FloatArray = NDArray[np.float64]
+DEADLINE_COST = 1e3  # more than any plan's distance plus risk in these scenes
 
 
 @njit(cache=True)
@@ -150,7 +161,7 @@ class SampledPlanner(Planner):
 
     parameters: ClassVar[tuple[str, ...]] = (
         "futures", "horizon", "lam", "gamma", "margin", "headings", "holds", "window",
-        "jitter", "unknown_speed", "seed", "model",
+        "jitter", "unknown_speed", "seed", "model", "deadline_s", "progress_m",
     )  # fmt: skip
 
     def __init__(
@@ -166,7 +177,9 @@ class SampledPlanner(Planner):
         jitter: float = 1.0,
         unknown_speed: float = 1.5,
         seed: int = 12345,
-        model: str = "resample",
+        model: str = "polar",
+        deadline_s: float = 10.0,
+        progress_m: float = 0.1,
     ) -> None:
         super().__init__()
         self.n_futures = positive_int(futures, "futures")
@@ -185,6 +198,9 @@ class SampledPlanner(Planner):
         if model not in ("resample", "polar"):
             raise ValueError(f"model: expected 'resample' or 'polar', got {model!r}")
         self.model = model
+        self.deadline_s = positive(deadline_s, "deadline_s", allow_zero=True)
+        self.progress_m = positive(progress_m, "progress_m", allow_zero=True)
+        self._step, self._best, self._best_step = 0, math.inf, 0
         self.estimator = PredictivePlanner()
         self.rng = np.random.default_rng(self.seed)
 
@@ -192,6 +208,31 @@ class SampledPlanner(Planner):
         super().reset(info)
         self.estimator.reset(info)
         self.rng = np.random.default_rng(self.seed)
+        self._step, self._best, self._best_step = 0, math.inf, 0
+
+    def deadline_steps(self, dt: float) -> int:
+        """Steps without progress the watchdog allows: ``ceil(deadline_s / dt)``, at least
+        5 (the simulator's ``stuck`` rule, :attr:`probavoid.sim.Scenario.stuck_steps`)."""
+        return max(5, math.ceil(self.deadline_s / dt - 1e-9))
+
+    def misses_deadline(
+        self, x: FloatArray, goal: FloatArray, plans: FloatArray, dt: float
+    ) -> NDArray[np.bool_]:
+        """``(P,)``: whether a plan fails to better the best distance to the goal so far by
+        ``progress_m`` within the steps the watchdog still allows. It updates the best
+        distance with ``x`` (call it once per step). All false while that deadline lies
+        beyond the plans' horizon."""
+        d = float(np.hypot(*(goal - x)))
+        if self._step == 0:
+            self._best, self._best_step = d, 0
+        elif d < self._best - self.progress_m:
+            self._best, self._best_step = d, self._step
+        left = self._best_step + self.deadline_steps(dt) - self._step  # plan steps allowed
+        self._step += 1
+        if left > plans.shape[1] - 1:
+            return np.zeros(plans.shape[0], dtype=bool)
+        ahead = np.hypot(*(goal - plans[:, 1 : left + 1]).transpose(2, 0, 1))
+        return np.asarray(~(ahead < self._best - self.progress_m).any(axis=1))
 
     def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
         """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first."""
@@ -254,20 +295,24 @@ class SampledPlanner(Planner):
         step = self.info.speed * dt
         to_goal = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / step
         reach = self.info.robot_radius + self.info.obstacle_radius + self.margin
-        fut = self.futures(histories, dt)
-        risk = plan_risk(np.ascontiguousarray(plans), np.ascontiguousarray(fut), reach, self.gamma)
-        return np.asarray(to_goal + self.lam * risk, dtype=np.float64)
+        cost = to_goal
+        if histories:
+            fut = np.ascontiguousarray(self.futures(histories, dt))
+            risk = plan_risk(np.ascontiguousarray(plans), fut, reach, self.gamma)
+            cost = cost + self.lam * risk
+        if self.deadline_s > 0:  # a plan the watchdog would end as stuck loses to any risk
+            cost = cost + DEADLINE_COST * self.misses_deadline(x, goal, plans, dt)
+        return np.asarray(cost, dtype=np.float64)
 
     def _plan(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
         step = self.info.speed * dt
         plans = robot_plans(x, goal, step, self.horizon, self.headings, self.holds)
-        to_goal = np.hypot(*(goal - plans[:, 1:]).transpose(2, 0, 1)).mean(axis=1) / step
-        if not histories:
-            return np.array(plans[int(np.argmin(to_goal)), 1])
-        reach = self.info.robot_radius + self.info.obstacle_radius
         cost = self.plan_cost(x, goal, plans, histories, dt)
+        if not histories:
+            return np.array(plans[int(np.argmin(cost)), 1])
+        reach = self.info.robot_radius + self.info.obstacle_radius
         pos, disc_c, disc_r = self.reach_discs(histories, dt)
         clear = first_step_clearance(x, plans[:, 1], pos, disc_c, disc_r)
         ok = clear >= reach + 1e-3
