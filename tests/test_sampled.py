@@ -84,7 +84,7 @@ def test_an_obstacle_seen_once_may_go_anywhere_within_the_unknown_speed() -> Non
     planner = SampledPlanner(unknown_speed=1.5)
     planner.reset(EpisodeInfo(dt=0.4))
     fut = planner.futures([np.array([[1.0, 2.0]])], 0.4)
-    assert fut.shape == (128, 9, 1, 2)
+    assert fut.shape == (128, 11, 1, 2)  # 10 steps of 0.4 s: 4 s
     np.testing.assert_allclose(fut[:, 0, 0], [[1.0, 2.0]] * 128)
     moves = np.diff(fut, axis=1)
     r = np.hypot(moves[..., 0], moves[..., 1])
@@ -231,3 +231,12 @@ def test_the_deadline_follows_the_suites_no_progress_rule() -> None:
     off = SampledPlanner(deadline_s=0.0)
     off.reset(EpisodeInfo())
     np.testing.assert_allclose(off.plan_cost(x, goal, plans, [], 1.0), dist)
+
+
+def test_the_horizon_is_in_steps_or_seconds_whichever_is_longer() -> None:
+    planner = SampledPlanner()  # 8 steps or 4 s
+    assert [planner.steps(dt) for dt in (1.0, 0.4, 0.25)] == [8, 10, 16]
+    assert SampledPlanner(horizon_s=0.0).steps(0.25) == 8
+    planner.reset(EpisodeInfo(speed=1.0, dt=0.25))
+    fut = planner.futures([np.array([[2.0, 0.0], [2.1, 0.0]])], 0.25)
+    assert fut.shape == (128, 17, 1, 2)

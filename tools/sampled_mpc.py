@@ -91,6 +91,7 @@ class SampledMPC(SampledPlanner):
         super().__init__(
             futures=futures,
             horizon=horizon,
+            horizon_s=0.0,  # exactly `horizon` steps: the law's futures are drawn that long
             lam=lam,
             window=window,
             jitter=jitter,

@@ -6,7 +6,8 @@ the cheapest plan's first step.
 
 - **plans** (:func:`robot_plans`): each of ``headings`` directions at full and half speed,
   held for each of ``holds`` steps, then straight at the goal at full speed (stopping on
-  it); standing still as long; and straight at the goal. ``horizon`` steps each.
+  it); standing still as long; and straight at the goal. Each is
+  :meth:`SampledPlanner.steps` long: ``horizon`` steps, or ``horizon_s`` seconds if more.
 - **futures** (:meth:`SampledPlanner.futures`): ``futures`` paths of every obstacle over
   the horizon, a move drawn afresh each step from what its last ``window`` observed moves
   say (a random walk with the obstacle's own distribution of moves):
@@ -147,7 +148,8 @@ class SampledPlanner(Planner):
     Parameters
     ----------
     futures : sampled futures per obstacle (128).
-    horizon : plan length, steps (8).
+    horizon, horizon_s : plan length: ``horizon`` steps (8), or ``horizon_s`` seconds (4)
+        if that is more (:meth:`steps`).
     lam : weight of the risk against the mean distance to the goal in steps (320).
     gamma : per-step discount of a hit (0.85).
     margin : metres added to both radii for a hit (0.05).
@@ -160,7 +162,7 @@ class SampledPlanner(Planner):
     """
 
     parameters: ClassVar[tuple[str, ...]] = (
-        "futures", "horizon", "lam", "gamma", "margin", "headings", "holds", "window",
+        "futures", "horizon", "horizon_s", "lam", "gamma", "margin", "headings", "holds", "window",
         "jitter", "unknown_speed", "seed", "model", "deadline_s", "progress_m",
     )  # fmt: skip
 
@@ -168,6 +170,7 @@ class SampledPlanner(Planner):
         self,
         futures: int = 128,
         horizon: int = 8,
+        horizon_s: float = 4.0,
         lam: float = 320.0,
         gamma: float = 0.85,
         margin: float = 0.05,
@@ -184,6 +187,7 @@ class SampledPlanner(Planner):
         super().__init__()
         self.n_futures = positive_int(futures, "futures")
         self.horizon = positive_int(horizon, "horizon")
+        self.horizon_s = positive(horizon_s, "horizon_s", allow_zero=True)
         self.lam = positive(lam, "lam", allow_zero=True)
         self.gamma = positive(gamma, "gamma")
         if self.gamma > 1:
@@ -209,6 +213,11 @@ class SampledPlanner(Planner):
         self.estimator.reset(info)
         self.rng = np.random.default_rng(self.seed)
         self._step, self._best, self._best_step = 0, math.inf, 0
+
+    def steps(self, dt: float) -> int:
+        """Plan length in steps: ``max(horizon, ceil(horizon_s / dt))`` (8 in the paper
+        suite, 16 in the crowd suite's 0.25 s, 10 at ETH/UCY's 0.4 s)."""
+        return max(self.horizon, math.ceil(self.horizon_s / dt - 1e-9))
 
     def deadline_steps(self, dt: float) -> int:
         """Steps without progress the watchdog allows: ``ceil(deadline_s / dt)``, at least
@@ -236,7 +245,7 @@ class SampledPlanner(Planner):
 
     def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
         """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first."""
-        m, h, n = self.n_futures, self.horizon, len(histories)
+        m, h, n = self.n_futures, self.steps(dt), len(histories)
         moves = np.empty((m, h, n, 2))
         pos = np.empty((n, 2))
         for i, hist in enumerate(histories):
@@ -308,7 +317,7 @@ class SampledPlanner(Planner):
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
         step = self.info.speed * dt
-        plans = robot_plans(x, goal, step, self.horizon, self.headings, self.holds)
+        plans = robot_plans(x, goal, step, self.steps(dt), self.headings, self.holds)
         cost = self.plan_cost(x, goal, plans, histories, dt)
         if not histories:
             return np.array(plans[int(np.argmin(cost)), 1])
