@@ -159,6 +159,10 @@ class SampledPlanner(Planner):
     jitter : scale of the resampling jitter (1).
     unknown_speed : m/s an obstacle seen once may move at, in any direction (1.5).
     seed : seed of the futures' generator, reset every episode.
+    model : how a future move is drawn, ``"polar"`` (default) or ``"resample"`` (module
+        docstring).
+    deadline_s, progress_m : the no-progress watchdog the plans must satisfy (10 s, 0.1 m,
+        the suites' ``stuck`` rule); ``deadline_s=0`` switches the deadline off.
     """
 
     parameters: ClassVar[tuple[str, ...]] = (
