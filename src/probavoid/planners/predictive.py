@@ -506,6 +506,19 @@ class PredictivePlanner(Planner):
             cov = cap_covariance(cov, hs[None, :] * top[:, None] / self.k)
         return pos, vel, cov, top, disc_c, disc_r
 
+    def erratic(self, stacked: FloatArray) -> NDArray[np.bool_]:
+        """``(n,)`` for histories ``(n, T >= 4, 2)``: whether each obstacle's moves look
+        independent — over its last ``drift_window`` moves, the mean of the moves before
+        predicted each move better (squared error under ``drift_ratio`` times) than the
+        move before it did (eq 1). The back-test of :meth:`_drift_model`."""
+        moves = np.diff(stacked[:, -(self.drift_window + 1) :], axis=1)  # (n, K, 2)
+        k_moves = moves.shape[1]
+        err_eq1 = np.square(moves[:, 1:] - moves[:, :-1]).sum(-1).mean(-1)
+        csum = np.cumsum(moves, axis=1)[:, :-1]
+        prev_mean = csum / np.arange(1, k_moves)[None, :, None]
+        err_drift = np.square(moves[:, 1:] - prev_mean).sum(-1).mean(-1)
+        return np.asarray(err_drift < self.drift_ratio * err_eq1)
+
     def _drift_model(
         self,
         idx: NDArray[np.intp],
@@ -526,11 +539,7 @@ class PredictivePlanner(Planner):
         and the calibrated region."""
         moves = np.diff(stacked[:, -(self.drift_window + 1) :], axis=1)  # (n, K, 2)
         k_moves = moves.shape[1]
-        err_eq1 = np.square(moves[:, 1:] - moves[:, :-1]).sum(-1).mean(-1)
-        csum = np.cumsum(moves, axis=1)[:, :-1]
-        prev_mean = csum / np.arange(1, k_moves)[None, :, None]
-        err_drift = np.square(moves[:, 1:] - prev_mean).sum(-1).mean(-1)
-        use = err_drift < self.drift_ratio * err_eq1
+        use = self.erratic(stacked)
         if not np.any(use):
             return
         sel = idx[use]
