@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from probavoid._checks import flag, positive, positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
-from probavoid.planners.predictive import PredictivePlanner
+from probavoid.planners.predictive import PredictivePlanner, _parse_holds
 
 __all__ = ["SampledPlanner", "plan_risk", "robot_plans", "first_step_clearance"]
 
@@ -234,6 +234,16 @@ class SampledPlanner(Planner):
         5 (the simulator's ``stuck`` rule, :attr:`probavoid.sim.Scenario.stuck_steps`)."""
         return max(5, math.ceil(self.deadline_s / dt - 1e-9))
 
+    def _note_progress(self, x: FloatArray, goal: FloatArray) -> None:
+        """One step of the watchdog's clock: the best distance to the goal so far and the
+        step it was reached at."""
+        d = float(np.hypot(*(goal - x)))
+        if self._step == 0:
+            self._best, self._best_step = d, 0
+        elif d < self._best - self.progress_m:
+            self._best, self._best_step = d, self._step
+        self._step += 1
+
     def misses_deadline(
         self, x: FloatArray, goal: FloatArray, plans: FloatArray, dt: float
     ) -> NDArray[np.bool_]:
@@ -241,13 +251,8 @@ class SampledPlanner(Planner):
         ``progress_m`` within the steps the watchdog still allows. It updates the best
         distance with ``x`` (call it once per step). All false while that deadline lies
         beyond the plans' horizon."""
-        d = float(np.hypot(*(goal - x)))
-        if self._step == 0:
-            self._best, self._best_step = d, 0
-        elif d < self._best - self.progress_m:
-            self._best, self._best_step = d, self._step
-        left = self._best_step + self.deadline_steps(dt) - self._step  # plan steps allowed
-        self._step += 1
+        self._note_progress(x, goal)
+        left = self._best_step + self.deadline_steps(dt) - (self._step - 1)  # plan steps
         if left > plans.shape[1] - 1:
             return np.zeros(plans.shape[0], dtype=bool)
         ahead = np.hypot(*(goal - plans[:, 1 : left + 1]).transpose(2, 0, 1))
@@ -284,8 +289,8 @@ class SampledPlanner(Planner):
         relative to the mean direction of the moves seen, speeds at least 0."""
         k = len(seen)
         speed = np.hypot(seen[:, 0], seen[:, 1])
-        mean = seen.sum(axis=0)
-        ref = math.atan2(mean[1], mean[0]) if np.hypot(*mean) > 1e-12 else 0.0
+        total = seen.sum(axis=0)
+        ref = math.atan2(total[1], total[0]) if np.hypot(*total) > 1e-12 else 0.0
         rel = (np.arctan2(seen[:, 1], seen[:, 0]) - ref + np.pi) % (2 * np.pi) - np.pi
         lo_s, hi_s = float(speed.min()), float(speed.max())
         lo_h, hi_h = float(rel.min()), float(rel.max())
@@ -337,7 +342,8 @@ class SampledPlanner(Planner):
         if self.defer:
             smooth = self.estimator._plan(x, goal, histories, dt)
             if not self._any_erratic(histories):
-                self.plan_cost(x, goal, np.broadcast_to(x, (1, 2, 2)), [], dt)  # the clock
+                if self.deadline_s > 0:
+                    self._note_progress(x, goal)  # the clock runs on
                 return smooth
         step = self.info.speed * dt
         plans = robot_plans(x, goal, step, self.steps(dt), self.headings, self.holds)
@@ -354,16 +360,4 @@ class SampledPlanner(Planner):
 
 def _parse_steps(holds: Any) -> tuple[int, ...]:
     """Hold lengths in steps from a sequence or ``"1,2,3"``: each an integer >= 1."""
-    if isinstance(holds, str):
-        parts: list[Any] = [h for h in holds.replace(";", ",").split(",") if h.strip()]
-        try:
-            items: list[Any] = [float(h) for h in parts]
-        except ValueError:
-            raise ValueError(f"holds: expected integers >= 1, got {holds!r}") from None
-    elif isinstance(holds, tuple | list):
-        items = list(holds)
-    else:
-        items = [holds]
-    if not items:
-        raise ValueError(f"holds: expected integers >= 1, got {holds!r}")
-    return tuple(positive_int(h, "holds") for h in items)
+    return tuple(positive_int(h, "holds") for h in _parse_holds(holds, "holds"))
