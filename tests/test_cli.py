@@ -158,7 +158,8 @@ def test_param_booleans_are_booleans() -> None:
 
 
 def test_param_false_changes_the_run() -> None:
-    """Switching the safety check off from the command line changes the outcome."""
+    """Switching the safety check off from the command line changes the outcome (of the
+    field alone: with the hand-off on, the sampled MPC plans most of these steps)."""
     def run(*extra: str) -> dict:
         result = runner.invoke(
             app,
@@ -168,7 +169,8 @@ def test_param_false_changes_the_run() -> None:
         assert result.exit_code == 0, result.output
         return json.loads(result.stdout)["planners"]["predictive"]
 
-    on, off = run(), run("--param", "predictive.safety=false")
+    field = ("--param", "predictive.handoff=false")
+    on, off = run(*field), run(*field, "--param", "predictive.safety=false")
     assert off["collision_rate"] > on["collision_rate"]
 
 

@@ -48,7 +48,8 @@ def test_the_planner_uses_the_law_disc_along_each_nominal_heading() -> None:
 
 def test_random_seed_1150_collides_only_with_the_estimated_disc() -> None:
     # development seed: an obstacle moves outside the disc estimated from its last moves
-    assert failures("random", [1150], PredictivePlanner()) == ([1150], [])
+    # (the field alone: with the hand-off, the sampled MPC plans this episode, and it succeeds)
+    assert failures("random", [1150], PredictivePlanner(handoff=False)) == ([1150], [])
     assert failures("random", [1150], KnownReachPlanner("random")) == ([], [])
 
 

@@ -196,10 +196,15 @@ def test_far_holds_join_the_candidates_only_while_every_obstacle_is_far() -> Non
 def test_far_holds_turn_a_crossing_collision_into_a_success(seed: int) -> None:
     # Dev seeds of `multi`: with short holds only, the robot keeps to the diagonal and is
     # caught where the three obstacles meet; committing to a way round while they are
-    # still far avoids them.
+    # still far avoids them. Measured on the field alone (the hand-off of erratic movers
+    # to the sampled MPC off), as the holds were developed.
     scenario = pa.paper_scenario("multi")
-    assert pa.simulate(scenario, "predictive", seed=seed, far_hold_m="").status == "collision"
-    res = pa.simulate(scenario, "predictive", seed=seed)
+    field = {"handoff": False}
+    assert (
+        pa.simulate(scenario, "predictive", seed=seed, far_hold_m="", **field).status
+        == "collision"
+    )
+    res = pa.simulate(scenario, "predictive", seed=seed, **field)
     assert res.status == "success" and res.min_clearance > 0
 
 
@@ -218,9 +223,10 @@ def test_end_weight_scores_the_whole_rollout() -> None:
 def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
     # Three erratic obstacles converge at the crossing (dev seeds of `multi`): backing away
     # from them runs out the 10 s progress clock; giving way by at most ground_m does not.
-    # Measured with the short holds only (far_hold_m off), as the term was developed.
+    # Measured with the short holds only (far_hold_m off) and the field alone (handoff
+    # off), as the term was developed.
     scenario = pa.paper_scenario("multi")
-    short = {"far_hold_m": ""}
+    short = {"far_hold_m": "", "handoff": False}
     assert (
         pa.simulate(scenario, "predictive", seed=seed, ground_weight=0.0, **short).status
         == "stuck"
@@ -233,9 +239,10 @@ def test_not_losing_ground_turns_a_retreat_into_a_success(seed: int) -> None:
 def test_recovery_avoids_a_trap(seed: int) -> None:
     # Dev seeds of `multi`: every step is safe until, one step before the collision, none
     # is. Keeping a safe second step for every first move of the obstacles avoids it.
-    # Measured with the short holds only (far_hold_m off), as the check was developed.
+    # Measured with the short holds only (far_hold_m off) and the field alone (handoff
+    # off), as the check was developed.
     scenario = pa.paper_scenario("multi")
-    short = {"far_hold_m": ""}
+    short = {"far_hold_m": "", "handoff": False}
     assert pa.simulate(scenario, "predictive", seed=seed, **short).status == "collision"
     res = pa.simulate(scenario, "predictive", seed=seed, recovery_weight=10.0, **short)
     assert res.status == "success" and res.min_clearance > 0
@@ -278,3 +285,82 @@ def test_first_step_check_by_hand() -> None:
     # Without obstacles nothing is short.
     _, free, _, _ = p.first_step_check(np.zeros(2), [5.0, 0.0], [])
     assert np.all(free == 0.0)
+
+
+# --- the hand-off of erratic movers to the sampled MPC -------------------------------------
+
+PED = EpisodeInfo(speed=1.0, dt=0.4, robot_radius=0.2, obstacle_radius=0.1)
+
+
+def _walk(start: list[float], moves: list[list[float]]) -> np.ndarray:
+    return np.cumsum(np.r_[[start], moves], axis=0)
+
+
+def test_erratic_movers_by_hand() -> None:
+    p = PredictivePlanner()
+    # moving 0.5 m a step along +y, then turning by +-60 deg around it: independent moves
+    # (the mean of the moves before predicts each better than the last one), mean speed
+    # well above 0.3 m/s, turns beyond 45 deg
+    turns = np.radians([60, -60, 60, -60, 0, 60, -60, 0])
+    zig = _walk([3.0, -3.0], [[-0.5 * np.sin(a), 0.5 * np.cos(a)] for a in turns])
+    straight = _walk([3.0, -3.0], [[0.0, 0.5]] * 8)
+    still = _walk([3.0, 1.0], [[0.02, 0.0], [-0.02, 0.0]] * 4)  # jitter on the spot
+    gentle = _walk([3.0, -3.0], [[-0.5 * np.sin(a), 0.5 * np.cos(a)] for a in turns / 2])
+    assert p.erratic(np.stack([zig, still, gentle])).all()
+    assert not p.erratic(straight[None])[0]
+    movers = p.erratic_movers([zig, straight, still, gentle, zig[:3]], 1.0)
+    # zig: yes; straight: eq (1) predicts it; still: too slow (mean move 0); gentle: its
+    # turns are 30 deg; seen three times: too few sightings to tell
+    assert movers.tolist() == [True, False, False, False, False]
+    assert PredictivePlanner(handoff_deg=25.0).erratic_movers([gentle], 1.0)[0]
+    # its mean move is 0.31 m a step: 0.31 m/s at dt = 1 s (a mover), 0.16 m/s at 2 s
+    assert not PredictivePlanner(handoff_speed=0.3).erratic_movers([zig], 2.0)[0]
+
+
+def test_hand_off_takes_the_sampled_step_for_an_erratic_mover_only() -> None:
+    from probavoid.planners.sampled import SampledPlanner
+
+    x, goal = np.zeros(2), np.array([8.0, 0.0])
+    smooth = _walk([3.0, -3.0], [[0.0, 0.5]] * 7)
+    rng = np.random.default_rng(1)
+    angles = rng.uniform(-np.pi / 3, np.pi / 3, 9) + np.pi / 2  # +-60 deg around +y
+    zig = _walk([3.0, -2.0], [[0.4 * np.cos(a), 0.4 * np.sin(a)] for a in angles])
+    on, field, mpc = PredictivePlanner(), PredictivePlanner(handoff=False), SampledPlanner()
+    for p in (on, field, mpc):
+        p.reset(PED)
+    assert on.erratic_movers([zig], PED.dt)[0] and not on.erratic_movers([smooth], 0.4)[0]
+    np.testing.assert_array_equal(on.plan(x, goal, [smooth]), field.plan(x, goal, [smooth]))
+    on.reset(PED)
+    np.testing.assert_array_equal(on.plan(x, goal, [zig]), mpc.plan(x, goal, [zig]))
+    assert not np.array_equal(on.plan(x, goal, [smooth]), x)  # finite, moving
+
+
+def test_an_erratic_mover_stays_one_while_tracked(monkeypatch: pytest.MonkeyPatch) -> None:
+    p = PredictivePlanner()
+    p.reset(PED)
+    track = _walk([3.0, -3.0], [[0.0, 0.5]] * 9)
+    flags = iter([[True], [False], [False]])
+    monkeypatch.setattr(p, "erratic_movers", lambda h, dt: np.array(next(flags)))
+    assert p._hand_off([track[:8]], 0.4)  # erratic now
+    assert p._hand_off([track[:9]], 0.4)  # the same obstacle one sighting on: still
+    p.reset(PED)  # a new episode forgets it
+    assert not p._hand_off([track[:10]], 0.4)
+
+
+@pytest.mark.parametrize(("pattern", "seed"), [("multi", 552), ("multi", 189), ("random", 1150)])
+def test_the_hand_off_turns_a_failure_of_the_field_into_a_success(pattern: str, seed: int) -> None:
+    # Development seeds: the field alone collides (552, 1150) or runs out the 10 s progress
+    # clock (189) among erratic obstacles; the sampled MPC gets through.
+    scenario = pa.paper_scenario(pattern)
+    assert pa.simulate(scenario, "predictive", seed=seed, handoff=False).status != "success"
+    res = pa.simulate(scenario, "predictive", seed=seed)
+    assert res.status == "success" and res.min_clearance > 0
+
+
+def test_bad_hand_off_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="handoff_deg"):
+        PredictivePlanner(handoff_deg=200.0)
+    with pytest.raises(ValueError, match="handoff_speed"):
+        PredictivePlanner(handoff_speed=-1.0)
+    with pytest.raises(ValueError, match="handoff"):
+        PredictivePlanner(handoff="yes")  # type: ignore[arg-type]

@@ -240,28 +240,3 @@ def test_the_horizon_is_in_steps_or_seconds_whichever_is_longer() -> None:
     planner.reset(EpisodeInfo(speed=1.0, dt=0.25))
     fut = planner.futures([np.array([[2.0, 0.0], [2.1, 0.0]])], 0.25)
     assert fut.shape == (128, 17, 1, 2)
-
-
-def test_deferring_hands_smooth_walkers_to_predictive() -> None:
-    from probavoid.planners.predictive import PredictivePlanner
-
-    info = EpisodeInfo(speed=1.0, dt=0.4, robot_radius=0.2, obstacle_radius=0.1)
-    x, goal = np.zeros(2), np.array([8.0, 0.0])
-    # a pedestrian walking steadily across, 0.5 m a step: eq (1) predicts it best
-    smooth = np.array([[3.0, -3.0 + 0.5 * i] for i in range(8)])
-    ref = PredictivePlanner()
-    ref.reset(info)
-    planner = SampledPlanner(defer=True)
-    planner.reset(info)
-    assert not planner.estimator.erratic(smooth[None])[0]
-    np.testing.assert_array_equal(planner.plan(x, goal, [smooth]), ref.plan(x, goal, [smooth]))
-    # an erratic walker (independent moves): the sampled plan, as without deferring
-    rng = np.random.default_rng(1)
-    erratic = np.cumsum(np.r_[[[3.0, 1.0]], rng.uniform(-0.5, 0.5, (9, 2))], axis=0)
-    assert planner.estimator.erratic(erratic[None])[0]
-    alone = SampledPlanner()
-    alone.reset(info)
-    planner.reset(info)
-    np.testing.assert_array_equal(
-        planner.plan(x, goal, [erratic]), alone.plan(x, goal, [erratic])
-    )

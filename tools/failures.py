@@ -1,6 +1,8 @@
 """Why did it fail? The paper-suite collisions and stuck episodes of ``predictive``.
 
-Replays each given seed with the planner's defaults. For an episode that ends in a
+Replays each given seed with the planner's defaults, as its field alone
+(``handoff=False``: no hand-off of erratic movers to the sampled MPC, whose steps this
+check does not describe). For an episode that ends in a
 collision it looks, at the step that collides, at the planner's worst-case first-step
 check (:meth:`PredictivePlanner.first_step_check`):
 
@@ -61,7 +63,7 @@ def diagnose(pattern: str, seed: int) -> Failure:
     scenario = paper_scenario(pattern)
     tracks = scenario.obstacles(seed)
     stepper = EpisodeStepper(scenario, tracks, seed, "predictive")
-    planner = make_planner("predictive")
+    planner = make_planner("predictive", handoff=False)
     assert isinstance(planner, PredictivePlanner)
     planner.reset(episode_info(scenario, tracks))
     path, nearest = [stepper.x.copy()], []

@@ -12,8 +12,9 @@ a point 0.5 m ahead along the nominal heading.
 This reruns the seeds twice, with the planner's own discs and with the law's disc for
 every obstacle from its first sighting, and nothing else changed. It prints the
 collisions and stuck episodes of both. No real planner knows the law; this is the upper
-bound of what a better reach estimate can give. It changes nothing in the planner or the
-benchmark::
+bound of what a better reach estimate can give. ``predictive`` runs as its field alone
+(``handoff=False`` unless ``--param handoff=true``), whose discs these are. It changes
+nothing in the planner or the benchmark::
 
     python tools/known_reach.py --pattern random --first-seed 1000 --episodes 2000
     python tools/known_reach.py --pattern multi --episodes 1000 --param recovery_weight=3
@@ -73,10 +74,11 @@ def law_disc(pattern: str) -> tuple[float, float]:
 
 
 class KnownReachPlanner(PredictivePlanner):
-    """``predictive`` whose first-step reach discs are the law's (:func:`law_disc`)."""
+    """``predictive``'s field (``handoff`` off unless given) whose first-step reach discs
+    are the law's (:func:`law_disc`)."""
 
     def __init__(self, pattern: str, **params: Any) -> None:
-        super().__init__(**params)
+        super().__init__(**{"handoff": False, **params})
         obstacles = _MULTI if pattern == "multi" else _SINGLE
         head = np.radians([o.heading_deg for o in obstacles])
         ahead, self.law_radius = law_disc(pattern)
@@ -115,10 +117,11 @@ def main() -> None:
     ap.add_argument("--param", type=_param, action="append", default=[], help="planner key=value")
     args = ap.parse_args()
     seed_list = seed_range(ap, args)
-    params = dict(args.param)
+    given = dict(args.param)
+    params = {"handoff": False, **given}
     ahead, radius = law_disc(args.pattern)
     label = f"{args.pattern}, {len(seed_list)} seeds from {seed_list[0]}" + (
-        f", {params}" if params else ""
+        f", {given}" if given else ""
     )
     try:
         runs = (

@@ -7,6 +7,9 @@ given seeds, the planner unchanged, with that limit raised to ``--stuck-s`` seco
 the goal was a slow detour cut short, not a robot with no way on. It is a diagnostic:
 the benchmark's tables keep the 10 s limit.
 
+``predictive`` runs as its field alone (``handoff=False``: no hand-off of erratic movers to
+the sampled MPC), the planner whose failures the README's study of them is about.
+
     python tools/patience.py --pattern multi --seeds 102,222 --stuck-s 40
 """
 
@@ -26,7 +29,8 @@ def rerun(
 ) -> list[EpisodeResult]:
     """The episodes of ``seeds`` with the no-progress limit raised to ``stuck_s`` seconds."""
     scenario = dataclasses.replace(paper_scenario(pattern), stuck_time_s=stuck_s)
-    return simulate_batch(scenario, planner, seeds)
+    params = {"handoff": False} if planner == "predictive" else {}
+    return simulate_batch(scenario, planner, seeds, **params)
 
 
 def main() -> None:

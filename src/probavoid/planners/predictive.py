@@ -48,6 +48,19 @@ and takes the one of least cost::
   (``substeps`` samples) the robot must keep both radii plus ``safe_margin`` from it. If no
   candidate can, the least-violating one is taken.
 
+Erratic movers: the hand-off
+----------------------------
+An obstacle that keeps changing its heading at random — seen at least 4 times, its moves
+look independent (:meth:`PredictivePlanner.erratic`), it moves at ``handoff_speed`` or more
+on average, and one of its last ``drift_window`` moves turned ``handoff_deg`` or more from
+their mean direction — is an *erratic mover*, and stays one while it is tracked. While any
+obstacle is, the step is planned by the sampled chance-constrained MPC
+(:class:`probavoid.planners.sampled.SampledPlanner`), whose futures are drawn from each
+obstacle's own observed moves: a single prediction region describes such an obstacle
+badly, its sampled futures well. Walking and standing people are not erratic movers
+(their headings change by much less at 0.4 s), so on ETH/UCY and in the crowd suite the
+field plans nearly every step. ``handoff=False`` keeps the field always.
+
 Local minima and oscillation
 ----------------------------
 Progress is the best distance to the goal so far improving by ``progress_m``. Without
@@ -62,7 +75,7 @@ control loop decides when to give up; the simulator ends such an episode as ``st
 
 Every ingredient can be switched off for the ablation (``inflate``, ``lookahead``,
 ``time_weight``, ``calibrated``, ``adaptive``, ``bounded``, ``escape``,
-``speed_modulation``, ``safety``, ``reach_cap``, ``pass_behind``).
+``speed_modulation``, ``safety``, ``reach_cap``, ``pass_behind``, ``handoff``).
 
 Shapes: everything is vectorised over candidates ``C``, obstacles ``N`` and horizons ``H``
 (batch dimensions first), so a batch engine can reuse :func:`inflated_shape`,
@@ -72,7 +85,7 @@ Shapes: everything is vectorised over candidates ``C``, obstacles ``N`` and hori
 from __future__ import annotations
 
 import math
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,6 +102,9 @@ from probavoid.planners.base import (
 )
 from probavoid.prediction import movement_statistics
 from probavoid.region import principal_axes
+
+if TYPE_CHECKING:
+    from probavoid.planners.sampled import SampledPlanner
 
 __all__ = [
     "PredictivePlanner",
@@ -272,6 +288,10 @@ class PredictivePlanner(Planner):
         10. A dial for a deployment that prefers stopping to touching.
     urgency_s : when > 0, ``end_weight`` and ``ground_weight`` are scaled by the time
         without progress per ``urgency_s`` (at most 1); 0 (default): full weight always.
+    handoff, handoff_deg, handoff_speed : the hand-off of erratic movers to the sampled
+        MPC (module docstring): on, 45 degrees, 0.3 m/s. Chosen on the development seeds
+        of ``multi`` and ``random`` and the development scenes (``handoff_deg`` 30 adds a
+        collision on ``biwi_eth``; 40-55 plan the same there).
     model : the calibrated region model (default: the fitted values).
     window : movements in the paper's region when ``calibrated=False``.
     inflate, lookahead, time_weight, calibrated, bounded, escape, speed_modulation,
@@ -287,7 +307,7 @@ class PredictivePlanner(Planner):
         "ground_weight", "ground_m", "urgency_s", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind", "recovery_weight",
-        "far_hold_m", "far_m",
+        "far_hold_m", "far_m", "handoff", "handoff_deg", "handoff_speed",
     )  # fmt: skip
 
     def __init__(
@@ -342,6 +362,9 @@ class PredictivePlanner(Planner):
         recovery_weight: float = 0.0,
         far_hold_m: float | tuple[float, ...] | list[float] | str = (2.0, 3.0),
         far_m: float = 4.0,
+        handoff: bool = True,
+        handoff_deg: float = 45.0,
+        handoff_speed: float = 0.3,
     ) -> None:
         super().__init__()
         self.horizon_m = positive(horizon_m, "horizon_m")
@@ -411,6 +434,17 @@ class PredictivePlanner(Planner):
         self.pass_behind = flag(pass_behind, "pass_behind")
         self.far_holds = _parse_holds(far_hold_m, "far_hold_m", allow_empty=True)
         self.far_m = positive(far_m, "far_m", allow_zero=True)
+        self.handoff = flag(handoff, "handoff")
+        self.handoff_deg = positive(handoff_deg, "handoff_deg", allow_zero=True)
+        if self.handoff_deg > 180:
+            raise ValueError(f"handoff_deg: must be in [0, 180], got {handoff_deg!r}")
+        self.handoff_speed = positive(handoff_speed, "handoff_speed", allow_zero=True)
+        self._mpc: SampledPlanner | None = None
+        if self.handoff:
+            # imported here: sampled builds on this module
+            from probavoid.planners.sampled import SampledPlanner
+
+            self._mpc = SampledPlanner()
         self._clear_memory()
 
     # --- episode memory ------------------------------------------------------------------
@@ -428,10 +462,13 @@ class PredictivePlanner(Planner):
         self._trail: list[tuple[float, FloatArray]] = []
         self._cand_hold: FloatArray | None = None
         self._room = False
+        self._movers: set[tuple[float, float]] = set()  # last positions of erratic movers
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
         self._clear_memory()
+        if self._mpc is not None:
+            self._mpc.reset(info)
 
     @property
     def stuck(self) -> bool:
@@ -518,6 +555,39 @@ class PredictivePlanner(Planner):
         prev_mean = csum / np.arange(1, k_moves)[None, :, None]
         err_drift = np.square(moves[:, 1:] - prev_mean).sum(-1).mean(-1)
         return np.asarray(err_drift < self.drift_ratio * err_eq1)
+
+    def erratic_movers(self, histories: list[FloatArray], dt: float) -> NDArray[np.bool_]:
+        """``(N,)`` which obstacles are erratic movers *now* (module docstring), before the
+        memory of earlier steps: seen at least 4 times, :meth:`erratic`, a mean move of at
+        least ``handoff_speed * dt`` over the last ``drift_window`` moves, and one of those
+        moves at least ``handoff_deg`` off their mean direction."""
+        out = np.zeros(len(histories), dtype=bool)
+        long = np.array([i for i, h in enumerate(histories) if len(h) >= 4], dtype=np.intp)
+        for idx, stacked in group_histories([histories[i] for i in long]):
+            moves = np.diff(stacked[:, -(self.drift_window + 1) :], axis=1)  # (n, K, 2)
+            mean = moves.mean(axis=1)
+            ref = np.arctan2(mean[:, 1], mean[:, 0])
+            turn = np.arctan2(moves[..., 1], moves[..., 0]) - ref[:, None]
+            turn = np.abs((turn + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+            out[long[idx]] = (
+                self.erratic(stacked)
+                & (np.hypot(mean[:, 0], mean[:, 1]) >= self.handoff_speed * dt)
+                & (turn >= math.radians(self.handoff_deg) - 1e-12)
+            )
+        return out
+
+    def _hand_off(self, histories: list[FloatArray], dt: float) -> bool:
+        """Whether this step goes to the sampled MPC: some obstacle is an erratic mover now,
+        or was one at the last step and is still tracked (its previous position is the last
+        one an erratic mover was seen at). Call once per step: it keeps that memory."""
+        movers = self.erratic_movers(histories, dt)
+        for i, h in enumerate(histories):
+            if len(h) >= 2 and (float(h[-2, 0]), float(h[-2, 1])) in self._movers:
+                movers[i] = True
+        self._movers = {
+            (float(h[-1, 0]), float(h[-1, 1])) for h, m in zip(histories, movers, strict=True) if m
+        }
+        return bool(movers.any())
 
     def _drift_model(
         self,
@@ -614,8 +684,12 @@ class PredictivePlanner(Planner):
         if self.safety:
             cost = cost + np.where(viol > 0, _VIOLATION * (1.0 + viol), 0.0)
             cost = cost + self.recovery_weight * trap
-        best = int(np.argmin(cost))
-        step = cand[best]
+        step = cand[int(np.argmin(cost))]
+        if self._mpc is not None:
+            if histories and self._hand_off(histories, dt):
+                step = self._mpc.plan(x, goal, histories, dt) - x
+            else:
+                self._mpc.note_progress(x, goal)  # the MPC's watchdog clock runs on
         self._prev_step = step.copy()
         x_next = x + step
         self._t += dt

@@ -47,8 +47,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._checks import flag, positive, positive_int
-from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
+from probavoid._checks import positive, positive_int
+from probavoid.planners.base import EpisodeInfo, Planner, register_planner
 from probavoid.planners.predictive import PredictivePlanner, _parse_holds
 
 __all__ = ["SampledPlanner", "plan_risk", "robot_plans", "first_step_clearance"]
@@ -161,9 +161,6 @@ class SampledPlanner(Planner):
     seed : seed of the futures' generator, reset every episode.
     model : how a future move is drawn, ``"polar"`` (default) or ``"resample"`` (module
         docstring).
-    defer : hand the step to ``predictive`` (which is also kept up to date every step)
-        while no obstacle seen at least 4 times looks erratic by its back-test
-        (:meth:`probavoid.planners.predictive.PredictivePlanner.erratic`); off by default.
     deadline_s, progress_m : the no-progress watchdog the plans must satisfy (10 s, 0.1 m,
         the suites' ``stuck`` rule); ``deadline_s=0`` switches the deadline off.
     """
@@ -171,7 +168,6 @@ class SampledPlanner(Planner):
     parameters: ClassVar[tuple[str, ...]] = (
         "futures", "horizon", "horizon_s", "lam", "gamma", "margin", "headings", "holds", "window",
         "jitter", "unknown_speed", "seed", "model", "deadline_s", "progress_m",
-        "defer",
     )  # fmt: skip
 
     def __init__(
@@ -191,7 +187,6 @@ class SampledPlanner(Planner):
         model: str = "polar",
         deadline_s: float = 10.0,
         progress_m: float = 0.1,
-        defer: bool = False,
     ) -> None:
         super().__init__()
         self.n_futures = positive_int(futures, "futures")
@@ -214,8 +209,9 @@ class SampledPlanner(Planner):
         self.deadline_s = positive(deadline_s, "deadline_s", allow_zero=True)
         self.progress_m = positive(progress_m, "progress_m", allow_zero=True)
         self._step, self._best, self._best_step = 0, math.inf, 0
-        self.defer = flag(defer, "defer")
-        self.estimator = PredictivePlanner()
+        # predictive's obstacle model, for the first-step reach discs (its own hand-off
+        # to this planner off)
+        self.estimator = PredictivePlanner(handoff=False)
         self.rng = np.random.default_rng(self.seed)
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
@@ -234,9 +230,11 @@ class SampledPlanner(Planner):
         5 (the simulator's ``stuck`` rule, :attr:`probavoid.sim.Scenario.stuck_steps`)."""
         return max(5, math.ceil(self.deadline_s / dt - 1e-9))
 
-    def _note_progress(self, x: FloatArray, goal: FloatArray) -> None:
+    def note_progress(self, x: FloatArray, goal: FloatArray) -> None:
         """One step of the watchdog's clock: the best distance to the goal so far and the
-        step it was reached at."""
+        step it was reached at. :meth:`misses_deadline` calls it; a planner that takes
+        some steps itself (``predictive``'s hand-off) calls it on those, so the clock
+        runs on."""
         d = float(np.hypot(*(goal - x)))
         if self._step == 0:
             self._best, self._best_step = d, 0
@@ -251,7 +249,7 @@ class SampledPlanner(Planner):
         ``progress_m`` within the steps the watchdog still allows. It updates the best
         distance with ``x`` (call it once per step). All false while that deadline lies
         beyond the plans' horizon."""
-        self._note_progress(x, goal)
+        self.note_progress(x, goal)
         left = self._best_step + self.deadline_steps(dt) - (self._step - 1)  # plan steps
         if left > plans.shape[1] - 1:
             return np.zeros(plans.shape[0], dtype=bool)
@@ -299,14 +297,6 @@ class SampledPlanner(Planner):
         a = ref + self.rng.uniform(max(lo_h - wh, -np.pi), min(hi_h + wh, np.pi), shape)
         return np.stack([s * np.cos(a), s * np.sin(a)], -1)
 
-    def _any_erratic(self, histories: list[FloatArray]) -> bool:
-        """Whether any obstacle seen at least 4 times looks erratic (``predictive``'s
-        back-test)."""
-        long = [h for h in histories if len(h) >= 4]
-        return any(
-            bool(self.estimator.erratic(stacked).any()) for _, stacked in group_histories(long)
-        )
-
     def reach_discs(
         self, histories: list[FloatArray], dt: float
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -339,12 +329,6 @@ class SampledPlanner(Planner):
     def _plan(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
-        if self.defer:
-            smooth = self.estimator._plan(x, goal, histories, dt)
-            if not self._any_erratic(histories):
-                if self.deadline_s > 0:
-                    self._note_progress(x, goal)  # the clock runs on
-                return smooth
         step = self.info.speed * dt
         plans = robot_plans(x, goal, step, self.steps(dt), self.headings, self.holds)
         cost = self.plan_cost(x, goal, plans, histories, dt)
