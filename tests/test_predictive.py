@@ -364,3 +364,37 @@ def test_bad_hand_off_parameters_are_named() -> None:
         PredictivePlanner(handoff_speed=-1.0)
     with pytest.raises(ValueError, match="handoff"):
         PredictivePlanner(handoff="yes")  # type: ignore[arg-type]
+
+
+def test_late_in_the_watchdog_the_mpc_takes_the_step() -> None:
+    from probavoid.planners.sampled import SampledPlanner
+
+    info = EpisodeInfo()  # dt 1 s, 0.5 m/s: the watchdog allows 10 steps, the MPC plans 8
+    x, goal = np.zeros(2), np.array([10.0, 0.0])
+    # smooth (no erratic mover), crossing the robot's way 2 m ahead: the field passes
+    # behind it, stepping aside; the MPC, told the deadline, makes progress
+    walker = _walk([2.0, -5.5], [[0.0, 0.5]] * 7)
+
+    def at_step(p: SampledPlanner, step: int, best_step: int) -> SampledPlanner:
+        p._step, p._best, p._best_step = step, 10.0, best_step
+        return p
+
+    mpc = at_step(SampledPlanner(), 12, 10)
+    # best distance 10 m reached at step 10: after this step 10 + 10 - 12 = 8 steps left
+    assert mpc.steps_left(x, goal, 1.0) == 8 and mpc.deadline_near(x, goal, 1.0)
+    assert not at_step(SampledPlanner(), 11, 10).deadline_near(x, goal, 1.0)  # 9 left
+    assert at_step(SampledPlanner(), 12, 10).steps_left(x + [0.2, 0.0], goal, 1.0) == 10
+    steps = {}
+    for late, expect in ((True, "mpc"), (False, "field")):
+        p = PredictivePlanner(handoff_late=late)
+        p.reset(info)
+        assert p._mpc is not None
+        at_step(p._mpc, 12, 10)
+        field = PredictivePlanner(handoff=False)
+        field.reset(info)
+        ref = SampledPlanner()
+        ref.reset(info)
+        ref = at_step(ref, 12, 10) if expect == "mpc" else field  # type: ignore[assignment]
+        steps[expect] = p.plan(x, goal, [walker])
+        np.testing.assert_array_equal(steps[expect], ref.plan(x, goal, [walker]))
+    assert not np.allclose(steps["mpc"], steps["field"])  # the two planners differ here

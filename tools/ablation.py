@@ -35,6 +35,7 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("- passing behind (no forward capsule)", {"pass_behind": False}),
     ("- not losing ground", {"ground_weight": 0.0}),
     ("- far holds (short holds only)", {"far_hold_m": ""}),
+    ("- hand-off (the field for erratic movers too)", {"handoff": False}),
 ]
 
 

@@ -59,7 +59,11 @@ obstacle is, the step is planned by the sampled chance-constrained MPC
 obstacle's own observed moves: a single prediction region describes such an obstacle
 badly, its sampled futures well. Walking and standing people are not erratic movers
 (their headings change by much less at 0.4 s), so on ETH/UCY and in the crowd suite the
-field plans nearly every step. ``handoff=False`` keeps the field always.
+field plans nearly every step. The MPC also takes the step, whatever the obstacles, while
+the no-progress watchdog's deadline lies within its horizon (``handoff_late``): it knows
+the deadline (:meth:`probavoid.planners.sampled.SampledPlanner.misses_deadline`) and
+prefers a plan that makes progress in time, where the field would go on yielding.
+``handoff=False`` keeps the field always.
 
 Local minima and oscillation
 ----------------------------
@@ -292,6 +296,8 @@ class PredictivePlanner(Planner):
         MPC (module docstring): on, 45 degrees, 0.3 m/s. Chosen on the development seeds
         of ``multi`` and ``random`` and the development scenes (``handoff_deg`` 30 adds a
         collision on ``biwi_eth``; 40-55 plan the same there).
+    handoff_late : also hand the step to the MPC while the watchdog's deadline is within
+        its horizon (on). Development seeds 0-4999 of ``random-speed``: stuck 4 -> 0.
     model : the calibrated region model (default: the fitted values).
     window : movements in the paper's region when ``calibrated=False``.
     inflate, lookahead, time_weight, calibrated, bounded, escape, speed_modulation,
@@ -307,7 +313,7 @@ class PredictivePlanner(Planner):
         "ground_weight", "ground_m", "urgency_s", "model",
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind", "recovery_weight",
-        "far_hold_m", "far_m", "handoff", "handoff_deg", "handoff_speed",
+        "far_hold_m", "far_m", "handoff", "handoff_deg", "handoff_speed", "handoff_late",
     )  # fmt: skip
 
     def __init__(
@@ -365,6 +371,7 @@ class PredictivePlanner(Planner):
         handoff: bool = True,
         handoff_deg: float = 45.0,
         handoff_speed: float = 0.3,
+        handoff_late: bool = True,
     ) -> None:
         super().__init__()
         self.horizon_m = positive(horizon_m, "horizon_m")
@@ -439,6 +446,7 @@ class PredictivePlanner(Planner):
         if self.handoff_deg > 180:
             raise ValueError(f"handoff_deg: must be in [0, 180], got {handoff_deg!r}")
         self.handoff_speed = positive(handoff_speed, "handoff_speed", allow_zero=True)
+        self.handoff_late = flag(handoff_late, "handoff_late")
         self._mpc: SampledPlanner | None = None
         if self.handoff:
             # imported here: sampled builds on this module
@@ -686,7 +694,9 @@ class PredictivePlanner(Planner):
             cost = cost + self.recovery_weight * trap
         step = cand[int(np.argmin(cost))]
         if self._mpc is not None:
-            if histories and self._hand_off(histories, dt):
+            erratic = bool(histories) and self._hand_off(histories, dt)
+            late = self.handoff_late and self._mpc.deadline_near(x, goal, dt)
+            if histories and (erratic or late):
                 step = self._mpc.plan(x, goal, histories, dt) - x
             else:
                 self._mpc.note_progress(x, goal)  # the MPC's watchdog clock runs on

@@ -242,6 +242,19 @@ class SampledPlanner(Planner):
             self._best, self._best_step = d, self._step
         self._step += 1
 
+    def steps_left(self, x: FloatArray, goal: FloatArray, dt: float) -> int:
+        """Steps the watchdog would still allow after this one, were ``x`` noted now (as
+        :meth:`note_progress` would; this does not note it)."""
+        d = float(np.hypot(*(goal - x)))
+        if self._step == 0 or d < self._best - self.progress_m:
+            return self.deadline_steps(dt)
+        return self._best_step + self.deadline_steps(dt) - self._step
+
+    def deadline_near(self, x: FloatArray, goal: FloatArray, dt: float) -> bool:
+        """Whether the watchdog's deadline falls within the plans' horizon now, so that
+        :meth:`misses_deadline` would weigh in (``deadline_s=0``: never)."""
+        return self.deadline_s > 0 and self.steps_left(x, goal, dt) <= self.steps(dt)
+
     def misses_deadline(
         self, x: FloatArray, goal: FloatArray, plans: FloatArray, dt: float
     ) -> NDArray[np.bool_]:
