@@ -330,8 +330,10 @@ def test_hand_off_takes_the_sampled_step_for_an_erratic_mover_only() -> None:
         p.reset(PED)
     assert on.erratic_movers([zig], PED.dt)[0] and not on.erratic_movers([smooth], 0.4)[0]
     np.testing.assert_array_equal(on.plan(x, goal, [smooth]), field.plan(x, goal, [smooth]))
+    assert on.mode == "field"
     on.reset(PED)
     np.testing.assert_array_equal(on.plan(x, goal, [zig]), mpc.plan(x, goal, [zig]))
+    assert on.mode == "mpc" and on.mpc_steps == 1
     assert not np.array_equal(on.plan(x, goal, [smooth]), x)  # finite, moving
 
 
@@ -397,4 +399,7 @@ def test_late_in_the_watchdog_the_mpc_takes_the_step() -> None:
         ref = at_step(ref, 12, 10) if expect == "mpc" else field  # type: ignore[assignment]
         steps[expect] = p.plan(x, goal, [walker])
         np.testing.assert_array_equal(steps[expect], ref.plan(x, goal, [walker]))
+        assert (p.mode, p.mpc_steps, p.steps) == (expect, int(expect == "mpc"), 1)
+        p.reset(info)
+        assert (p.mode, p.mpc_steps, p.steps) == ("field", 0, 0)
     assert not np.allclose(steps["mpc"], steps["field"])  # the two planners differ here

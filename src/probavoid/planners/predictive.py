@@ -57,9 +57,11 @@ their mean direction — is an *erratic mover*, and stays one while it is tracke
 obstacle is, the step is planned by the sampled chance-constrained MPC
 (:class:`probavoid.planners.sampled.SampledPlanner`), whose futures are drawn from each
 obstacle's own observed moves: a single prediction region describes such an obstacle
-badly, its sampled futures well. Walking and standing people are not erratic movers
-(their headings change by much less at 0.4 s), so on ETH/UCY and in the crowd suite the
-field plans nearly every step. The MPC also takes the step, whatever the obstacles, while
+badly, its sampled futures well. Walking people seldom are, so on ETH/UCY and in the
+crowd suite the field plans most steps (measured with ``tools/handoff_share.py``: the MPC
+plans 6 % of the steps on ETH, 16 % on Hotel, none on Zara 1, 3 % with 5 ORCA humans, and
+79–88 % in the paper suite's ``random-heading``, ``random`` and ``multi``). The MPC also
+takes the step, whatever the obstacles, while
 the no-progress watchdog's deadline lies within its horizon (``handoff_late``): it knows
 the deadline (:meth:`probavoid.planners.sampled.SampledPlanner.misses_deadline`) and
 prefers a plan that makes progress in time, where the field would go on yielding.
@@ -471,6 +473,11 @@ class PredictivePlanner(Planner):
         self._cand_hold: FloatArray | None = None
         self._room = False
         self._movers: set[tuple[float, float]] = set()  # last positions of erratic movers
+        #: Who planned the last step: ``"field"`` or ``"mpc"`` (the hand-off).
+        self.mode: Literal["field", "mpc"] = "field"
+        #: Steps planned so far this episode, and how many of them the MPC planned.
+        self.steps = 0
+        self.mpc_steps = 0
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
@@ -698,8 +705,12 @@ class PredictivePlanner(Planner):
             late = self.handoff_late and self._mpc.deadline_near(x, goal, dt)
             if histories and (erratic or late):
                 step = self._mpc.plan(x, goal, histories, dt) - x
+                self.mode = "mpc"
+                self.mpc_steps += 1
             else:
                 self._mpc.note_progress(x, goal)  # the MPC's watchdog clock runs on
+                self.mode = "field"
+        self.steps += 1
         self._prev_step = step.copy()
         x_next = x + step
         self._t += dt
