@@ -3,7 +3,9 @@
 Runs a suite's episodes with ``predictive`` at its defaults and counts, per group (pattern,
 crowd size or recording), the steps the MPC planned (:attr:`PredictivePlanner.mode`):
 because an obstacle was an erratic mover, or because the watchdog's deadline was near
-(``handoff_late``). The outcome of each episode is the benchmark's; this only watches::
+(``handoff_late``), and the median wall-clock time of a ``plan()`` call by who planned it
+(one process; a rough figure, the benchmarks are in ``benchmarks/``). The outcome of each
+episode is the benchmark's; this only watches::
 
     python tools/handoff_share.py --suite paper --episodes 200
     python tools/handoff_share.py --suite ethucy --data ../shared/data/ethucy/eth.txt
@@ -13,9 +15,11 @@ because an obstacle was an erratic mover, or because the watchdog's deadline was
 from __future__ import annotations
 
 import argparse
+import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 from _args import count
 
 from probavoid.bench import suite_episodes
@@ -25,8 +29,11 @@ from probavoid.sim.batch import episode_info
 from probavoid.sim.engine import EpisodeStepper
 
 
-def share(spec_list: list, params: dict[str, object]) -> dict[str, tuple[int, int, int, int]]:
-    """Per group: (episodes, episodes with any MPC step, MPC steps, steps)."""
+def share(
+    spec_list: list, params: dict[str, object], ms: dict[str, list[float]]
+) -> dict[str, tuple[int, int, int, int]]:
+    """Per group: (episodes, episodes with any MPC step, MPC steps, steps). ``ms`` gets the
+    milliseconds of every ``plan()`` call, by mode."""
     out: dict[str, list[int]] = defaultdict(lambda: [0, 0, 0, 0])
     for spec in spec_list:
         sc = spec.scenario
@@ -37,7 +44,10 @@ def share(spec_list: list, params: dict[str, object]) -> dict[str, tuple[int, in
         planner.reset(episode_info(sc, tracks))
         while not stepper.done:
             histories, _ = stepper.observe()
-            stepper.advance(planner.plan(stepper.x, sc.goal, histories, sc.dt))
+            t0 = time.perf_counter()
+            x_next = planner.plan(stepper.x, sc.goal, histories, sc.dt)
+            ms[planner.mode].append(1e3 * (time.perf_counter() - t0))
+            stepper.advance(x_next)
         row = out[spec.group]
         row[0] += 1
         row[1] += planner.mpc_steps > 0
@@ -61,10 +71,15 @@ def main() -> None:
         data=args.data, humans=args.humans,
     )
     params: dict[str, object] = {"handoff_late": False} if args.no_late else {}
+    ms: dict[str, list[float]] = {"field": [], "mpc": []}
     print("| group | episodes | episodes with an MPC step | MPC steps | share of steps |")
     print("| --- | --- | --- | --- | --- |")
-    for g, (n, some, mpc, steps) in share(specs, params).items():
+    for g, (n, some, mpc, steps) in share(specs, params, ms).items():
         print(f"| {g} | {n} | {some} | {mpc} | {mpc / max(steps, 1):.3f} |")
+    for mode, t in ms.items():
+        if t:
+            print(f"{mode}: median {np.median(t):.2f} ms a step, 95th percentile "
+                  f"{np.percentile(t, 95):.2f} ms ({len(t)} steps)")
 
 
 if __name__ == "__main__":
