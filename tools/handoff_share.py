@@ -8,7 +8,7 @@ because an obstacle was an erratic mover, or because the watchdog's deadline was
 episode is the benchmark's; this only watches::
 
     python tools/handoff_share.py --suite paper --episodes 200
-    python tools/handoff_share.py --suite ethucy --data ../shared/data/ethucy/eth.txt
+    python tools/handoff_share.py --suite ethucy --data ../shared/data/ethucy/biwi_eth.txt
     python tools/handoff_share.py --suite crowd --episodes 100 --humans 10
 """
 
@@ -17,20 +17,29 @@ from __future__ import annotations
 import argparse
 import time
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from _args import count
+from _args import count, seeds
 
-from probavoid.bench import suite_episodes
+from probavoid.bench import EpisodeSpec, suite_episodes
 from probavoid.planners import make_planner
 from probavoid.planners.predictive import PredictivePlanner
 from probavoid.sim.batch import episode_info
 from probavoid.sim.engine import EpisodeStepper
 
 
+def first_seed(text: str) -> int:
+    """``"5000"`` -> ``5000``: a seed >= 0; anything else is a one-line usage error."""
+    values = seeds(text)
+    if len(values) != 1:
+        raise argparse.ArgumentTypeError(f"expected one seed, got {text!r}")
+    return values[0]
+
+
 def share(
-    spec_list: list, params: dict[str, object], ms: dict[str, list[float]]
+    spec_list: Sequence[EpisodeSpec], params: dict[str, object], ms: dict[str, list[float]]
 ) -> dict[str, tuple[int, int, int, int]]:
     """Per group: (episodes, episodes with any MPC step, MPC steps, steps). ``ms`` gets the
     milliseconds of every ``plan()`` call, by mode."""
@@ -60,16 +69,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--suite", choices=("paper", "crowd", "ethucy"), required=True)
     ap.add_argument("--episodes", type=count, default=None, help="seeds (per pattern)")
-    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--first-seed", type=first_seed, default=0)
     ap.add_argument("--pattern", default=None, help="paper suite: only this pattern")
     ap.add_argument("--humans", type=count, default=5, help="crowd suite: ORCA humans")
     ap.add_argument("--data", type=Path, nargs="*", default=None, help="ETH/UCY files")
     ap.add_argument("--no-late", action="store_true", help="handoff_late=False")
     args = ap.parse_args()
-    specs = suite_episodes(
-        args.suite, args.episodes, args.first_seed, pattern=args.pattern,
-        data=args.data, humans=args.humans,
-    )
+    try:
+        specs = suite_episodes(
+            args.suite, args.episodes, args.first_seed, pattern=args.pattern,
+            data=args.data, humans=args.humans,
+        )
+    except (ValueError, OSError) as err:  # unknown pattern, unreadable or malformed file
+        ap.error(str(err))
     params: dict[str, object] = {"handoff_late": False} if args.no_late else {}
     ms: dict[str, list[float]] = {"field": [], "mpc": []}
     print("| group | episodes | episodes with an MPC step | MPC steps | share of steps |")

@@ -59,7 +59,7 @@ obstacle is, the step is planned by the sampled chance-constrained MPC
 obstacle's own observed moves: a single prediction region describes such an obstacle
 badly, its sampled futures well. Walking people seldom are, so on ETH/UCY and in the
 crowd suite the field plans most steps (measured with ``tools/handoff_share.py``: the MPC
-plans 6 % of the steps on ETH, 16 % on Hotel, none on Zara 1, 3 % with 5 ORCA humans, and
+plans 6 % of the steps on ETH, 16 % on Hotel, 2 steps in all of Zara 1, 3 % with 5 ORCA humans, and
 79–88 % in the paper suite's ``random-heading``, ``random`` and ``multi``). The MPC also
 takes the step, whatever the obstacles, while
 the no-progress watchdog's deadline lies within its horizon (``handoff_late``): it knows
