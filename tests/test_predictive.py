@@ -368,6 +368,25 @@ def test_bad_hand_off_parameters_are_named() -> None:
         PredictivePlanner(handoff="yes")  # type: ignore[arg-type]
 
 
+def test_the_mpc_options_reach_the_hand_off_mpc() -> None:
+    p = PredictivePlanner(mpc_futures=64, mpc_margin=0.1, mpc_lam=100.0)
+    assert p._mpc is not None
+    assert (p._mpc.n_futures, p._mpc.margin, p._mpc.lam) == (64, 0.1, 100.0)
+    # development seed 3640 of `random`: the MPC collides with its 0.05 m hit margin and
+    # gets through with 0.1 m
+    scenario = pa.paper_scenario("random")
+    assert pa.simulate(scenario, "predictive", seed=3640).status == "collision"
+    assert pa.simulate(scenario, "predictive", seed=3640, mpc_margin=0.1).status == "success"
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("mpc_futures", 0), ("mpc_margin", -0.1), ("mpc_lam", float("nan"))]
+)
+def test_bad_mpc_options_are_named(name: str, value: float) -> None:
+    with pytest.raises(ValueError, match=name):
+        PredictivePlanner(**{name: value})
+
+
 def test_late_in_the_watchdog_the_mpc_takes_the_step() -> None:
     from probavoid.planners.sampled import SampledPlanner
 

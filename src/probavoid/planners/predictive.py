@@ -96,7 +96,7 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from probavoid._checks import flag, positive
+from probavoid._checks import flag, positive, positive_int
 from probavoid.calibration import CalibratedModel, calibrated_covariance
 from probavoid.planners.base import (
     EpisodeInfo,
@@ -300,6 +300,12 @@ class PredictivePlanner(Planner):
         collision on ``biwi_eth``; 40-55 plan the same there).
     handoff_late : also hand the step to the MPC while the watchdog's deadline is within
         its horizon (on). Development seeds 0-4999 of ``random-speed``: stuck 4 -> 0.
+    mpc_futures, mpc_margin, mpc_lam : the hand-off MPC's sampled futures per obstacle
+        (128), hit margin in metres (0.05) and risk weight (320), as
+        :class:`~probavoid.planners.sampled.SampledPlanner`'s ``futures``, ``margin`` and
+        ``lam``. Development seeds, collisions / stuck: ``mpc_margin=0.1`` gives ``multi``
+        0-3999 1 / 3 against 2 / 3 and ``random`` 1000-4999 4 / 0 against 5 / 0, within the
+        noise; ``mpc_futures=256`` gives ``multi`` 0-1999 4 / 1 against 2 / 1.
     model : the calibrated region model (default: the fitted values).
     window : movements in the paper's region when ``calibrated=False``.
     inflate, lookahead, time_weight, calibrated, bounded, escape, speed_modulation,
@@ -316,6 +322,7 @@ class PredictivePlanner(Planner):
         "window", "inflate", "lookahead", "time_weight", "calibrated", "adaptive", "bounded",
         "escape", "speed_modulation", "safety", "pass_behind", "recovery_weight",
         "far_hold_m", "far_m", "handoff", "handoff_deg", "handoff_speed", "handoff_late",
+        "mpc_futures", "mpc_margin", "mpc_lam",
     )  # fmt: skip
 
     def __init__(
@@ -374,6 +381,9 @@ class PredictivePlanner(Planner):
         handoff_deg: float = 45.0,
         handoff_speed: float = 0.3,
         handoff_late: bool = True,
+        mpc_futures: int = 128,
+        mpc_margin: float = 0.05,
+        mpc_lam: float = 320.0,
     ) -> None:
         super().__init__()
         self.horizon_m = positive(horizon_m, "horizon_m")
@@ -449,12 +459,17 @@ class PredictivePlanner(Planner):
             raise ValueError(f"handoff_deg: must be in [0, 180], got {handoff_deg!r}")
         self.handoff_speed = positive(handoff_speed, "handoff_speed", allow_zero=True)
         self.handoff_late = flag(handoff_late, "handoff_late")
+        self.mpc_futures = positive_int(mpc_futures, "mpc_futures")
+        self.mpc_margin = positive(mpc_margin, "mpc_margin", allow_zero=True)
+        self.mpc_lam = positive(mpc_lam, "mpc_lam", allow_zero=True)
         self._mpc: SampledPlanner | None = None
         if self.handoff:
             # imported here: sampled builds on this module
             from probavoid.planners.sampled import SampledPlanner
 
-            self._mpc = SampledPlanner()
+            self._mpc = SampledPlanner(
+                futures=self.mpc_futures, margin=self.mpc_margin, lam=self.mpc_lam
+            )
         self._clear_memory()
 
     # --- episode memory ------------------------------------------------------------------
