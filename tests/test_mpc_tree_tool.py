@@ -11,11 +11,11 @@ import pytest
 
 TOOLS = Path(__file__).resolve().parents[1] / "tools"
 sys.path.insert(0, str(TOOLS))
-from mpc_tree import TreeMPC, plan_hits, tree_predictive, tree_value  # noqa: E402
+from mpc_tree import TreeMPC, tree_predictive, tree_value  # noqa: E402
 
 import probavoid as pa  # noqa: E402
 from probavoid.planners.base import EpisodeInfo  # noqa: E402
-from probavoid.planners.sampled import plan_risk  # noqa: E402
+from probavoid.planners.sampled import plan_hits, plan_risk  # noqa: E402
 
 
 def test_the_tree_value_by_hand() -> None:

@@ -36,7 +36,6 @@ import math
 
 import numpy as np
 from _args import add_seed_range, count, seed_range
-from numba import njit
 from numpy.typing import NDArray
 
 from probavoid.planners.predictive import PredictivePlanner
@@ -44,48 +43,13 @@ from probavoid.planners.sampled import (
     DEADLINE_COST,
     SampledPlanner,
     first_step_clearance,
+    plan_hits,
     robot_plans,
 )
 from probavoid.scenarios.paper import PATTERNS, paper_scenario
 from probavoid.sim.batch import simulate_batch
 
 FloatArray = NDArray[np.float64]
-
-
-@njit(cache=True)
-def plan_hits(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
-    """``(P, M)``: for each robot plan ``(P, H+1, 2)`` and obstacle future ``(M, H+1, N, 2)``,
-    ``gamma ** (t - 1)`` for the first step ``t`` the plan comes within ``reach`` of an
-    obstacle (both moving straight over the step), 0 if it never does. Its mean over ``M``
-    is :func:`probavoid.planners.sampled.plan_risk`."""
-    n_plans, h1, _ = plans.shape
-    n_fut, _, n_obs, _ = futures.shape
-    r2 = reach * reach
-    out = np.zeros((n_plans, n_fut))
-    for p in range(n_plans):
-        for m in range(n_fut):
-            w = 1.0
-            for t in range(h1 - 1):
-                hit = False
-                for n in range(n_obs):
-                    r0x = futures[m, t, n, 0] - plans[p, t, 0]
-                    r0y = futures[m, t, n, 1] - plans[p, t, 1]
-                    dx = futures[m, t + 1, n, 0] - plans[p, t + 1, 0] - r0x
-                    dy = futures[m, t + 1, n, 1] - plans[p, t + 1, 1] - r0y
-                    dd = dx * dx + dy * dy
-                    s = 0.0
-                    if dd > 1e-12:
-                        s = min(1.0, max(0.0, -(r0x * dx + r0y * dy) / dd))
-                    qx = r0x + s * dx
-                    qy = r0y + s * dy
-                    if qx * qx + qy * qy < r2:
-                        hit = True
-                        break
-                if hit:
-                    out[p, m] = w
-                    break
-                w *= gamma
-    return out
 
 
 def tree_value(cost: FloatArray, recourse: float) -> FloatArray:

@@ -18,9 +18,9 @@ the cheapest plan's first step.
   ``model="resample"`` resamples the moves seen, plus a Gaussian jitter of ``jitter ×
   max(sd k^-1/5, mean speed / (k + 1))``. With one move seen, ``polar`` resamples too.
   An obstacle seen once may go anywhere within ``unknown_speed × dt`` each step.
-- **risk** (:func:`plan_risk`): the share of futures a plan hits — comes within both
-  radii plus ``margin``, swept over each step — each hit weighted ``gamma ** (t - 1)``
-  for the step ``t`` of its first contact (sooner is worse).
+- **risk** (:func:`plan_risk`, the mean of :func:`plan_hits`): the share of futures a
+  plan hits — comes within both radii plus ``margin``, swept over each step — each hit
+  weighted ``gamma ** (t - 1)`` for the step ``t`` of its first contact (sooner is worse).
 - **cost**: the plan's mean distance to the goal over the horizon, per robot step
   ``v dt``, plus ``lam`` × risk. Risk lies in ``[0, 1]``, so the cost is bounded and
   never NaN, however many obstacles there are.
@@ -51,24 +51,29 @@ from probavoid._checks import positive, positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, register_planner
 from probavoid.planners.predictive import PredictivePlanner, _parse_holds
 
-__all__ = ["SampledPlanner", "plan_risk", "robot_plans", "first_step_clearance"]
+__all__ = [
+    "SampledPlanner",
+    "plan_hits",
+    "plan_risk",
+    "robot_plans",
+    "first_step_clearance",
+]
 
 FloatArray = NDArray[np.float64]
 DEADLINE_COST = 1e3  # more than any plan's distance plus risk in these scenes
 
 
 @njit(cache=True)
-def plan_risk(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
-    """``(P,)``: for each robot plan ``(P, H+1, 2)``, the mean over the obstacle futures
-    ``(M, H+1, N, 2)`` of ``gamma ** (t - 1)`` for the first step ``t`` at which the plan
-    comes within ``reach`` of any obstacle (robot and obstacle moving straight over the
-    step), 0 for a future it never comes that close to."""
+def plan_hits(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
+    """``(P, M)``: for each robot plan ``(P, H+1, 2)`` and obstacle future
+    ``(M, H+1, N, 2)``, ``gamma ** (t - 1)`` for the first step ``t`` at which the plan comes
+    within ``reach`` of any obstacle (robot and obstacle moving straight over the step), 0
+    if it never comes that close."""
     n_plans, h1, _ = plans.shape
     n_fut, _, n_obs, _ = futures.shape
     r2 = reach * reach
-    out = np.zeros(n_plans)
+    out = np.zeros((n_plans, n_fut))
     for p in range(n_plans):
-        acc = 0.0
         for m in range(n_fut):
             w = 1.0
             for t in range(h1 - 1):
@@ -88,9 +93,23 @@ def plan_risk(plans: FloatArray, futures: FloatArray, reach: float, gamma: float
                         hit = True
                         break
                 if hit:
-                    acc += w
+                    out[p, m] = w
                     break
                 w *= gamma
+    return out
+
+
+@njit(cache=True)
+def plan_risk(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
+    """``(P,)``: each plan's mean over the futures of :func:`plan_hits` (summed in the
+    futures' order)."""
+    hits = plan_hits(plans, futures, reach, gamma)
+    n_plans, n_fut = hits.shape
+    out = np.zeros(n_plans)
+    for p in range(n_plans):
+        acc = 0.0
+        for m in range(n_fut):
+            acc += hits[p, m]
         out[p] = acc / n_fut
     return out
 
