@@ -329,3 +329,16 @@ def test_the_results_columns_and_frame_are_the_results_values():
     want = pd.DataFrame([{**r.metrics(), "collision_at_first_sight": r.collision_at_first_sight}
                          for r in res])
     pd.testing.assert_frame_equal(frame, want)
+
+
+@pytest.mark.parametrize("kinematics", ["unicycle", "diff-drive"])
+def test_a_turning_robot_batched_is_each_episode_alone(kinematics):
+    # Each episode's swept check samples its own arc in as many chords as it needs alone;
+    # one count for the whole batch (the largest) once made the batch differ in the last
+    # digits of a clearance, and so made a run depend on how it was cut into chunks.
+    specs = suite_episodes("crowd", 8, 3, kinematics=kinematics, visible=True)
+    whole = run_bench(specs, ["orca"])
+    for i, spec in enumerate(specs):
+        alone = run_bench([spec], ["orca"]).iloc[0]
+        assert whole.iloc[i]["min_distance"] == alone["min_distance"]
+        assert whole.iloc[i]["time_s"] == alone["time_s"]

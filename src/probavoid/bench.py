@@ -38,6 +38,7 @@ __all__ = [
     "suite_episodes",
     "run_episode",
     "run_bench",
+    "bench_rows",
     "summarize",
     "SUMMARY_KEYS",
 ]
@@ -291,7 +292,20 @@ def run_bench(
     """Every planner on every episode, on the batch engine (:func:`simulate_batch`), ``chunk``
     episodes at a time; the obstacle motion of an episode is generated once and shared by
     all planners. Rows come in the order of ``specs``, then ``planners``; ``on_episode`` is
-    called with each finished row (a chunk's rows at once, when the chunk is done)."""
+    called with each finished row (a chunk's rows at once, when the chunk is done).
+    On several processes: :func:`probavoid.parallel.run_bench_parallel`."""
+    return pd.DataFrame(bench_rows(specs, planners, params, on_episode, skip, chunk))
+
+
+def bench_rows(
+    specs: Sequence[EpisodeSpec],
+    planners: Sequence[str],
+    params: dict[str, dict[str, Any]] | None = None,
+    on_episode: Callable[[dict[str, Any]], None] | None = None,
+    skip: Callable[[EpisodeSpec, str], bool] | None = None,
+    chunk: int = 500,
+) -> list[dict[str, Any]]:
+    """:func:`run_bench`'s rows, as a list."""
     params = params or {}
     for p in planners:
         make_planner(p, **params.get(p, {}))  # fail fast on a bad name or parameter
@@ -317,7 +331,7 @@ def run_bench(
                 rows.append(row)
                 if on_episode is not None:
                     on_episode(row)
-    return pd.DataFrame(rows)
+    return rows
 
 
 def _shared_tracks(specs: Sequence[EpisodeSpec]) -> list[ObstacleTracks | None]:

@@ -716,11 +716,26 @@ def bench(
             "calibrated model (predictive): the same as --param PLANNER.model=FILE for each.",
         ),
     ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            help="Local processes the episodes are spread over (default: every core this "
+            "process may use). The results do not depend on it."
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Address of a dask.distributed scheduler to run the episodes on instead "
+            "(its workers need probavoid and the data files)."
+        ),
+    ] = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run planners over a benchmark suite and report the per-planner table."""
     from probavoid import bench as B
     from probavoid import results as R
+    from probavoid.parallel import SuiteRequest, default_workers, run_bench_parallel
 
     store: R.ResultStore | None = None
     try:
@@ -751,10 +766,16 @@ def bench(
             raise UsageError("--resume: needs --out DIR (the run to continue)")
         if dt is not None and not (math.isfinite(dt) and dt > 0):
             raise UsageError(f"--dt: must be finite and > 0, got {dt}")
-        specs = B.suite_episodes(
+        if workers is not None and workers < 1:
+            raise UsageError(f"--workers: must be >= 1, got {workers}")
+        if workers is not None and scheduler is not None:
+            raise UsageError("--workers: the --scheduler's cluster has its own; give one of them")
+        request = SuiteRequest.of(
             suite, episodes, first_seed, pattern, data, humans, dt, variant=variant,
             visible=visible, kinematics=kinematics, robot=robot,
         )  # fmt: skip
+        specs = request.specs()
+        n_workers = default_workers() if workers is None else workers
         probe = "straight" not in names
         run_names = names + (["straight"] if probe else [])
         for p in run_names:
@@ -766,13 +787,15 @@ def bench(
         with _progress() as progress:
             task = progress.add_task(f"{suite}", total=total)
             if store is None:
-                df = B.run_bench(
-                    specs, run_names, params, on_episode=lambda row: progress.advance(task)
-                )
+                df = run_bench_parallel(
+                    request, run_names, params, workers=n_workers, scheduler=scheduler,
+                    on_episode=lambda row: progress.advance(task),
+                )  # fmt: skip
             else:
                 df = R.resumable_bench(
-                    specs, run_names, params, store, lambda row: progress.advance(task)
-                )
+                    specs, run_names, params, store, lambda row: progress.advance(task),
+                    request=request, workers=n_workers, scheduler=scheduler,
+                )  # fmt: skip
     except ValueError as exc:
         _fail(str(exc))
     finally:

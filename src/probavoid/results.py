@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
     from probavoid.bench import EpisodeSpec
+    from probavoid.parallel import SuiteRequest
 
 __all__ = [
     "ResultStore",
@@ -232,12 +233,19 @@ def resumable_bench(
     params: Mapping[str, Mapping[str, Any]] | None,
     store: ResultStore,
     on_episode: Callable[[dict[str, Any]], None] | None = None,
+    *,
+    request: SuiteRequest | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """:func:`probavoid.bench.run_bench` that commits each finished episode to ``store`` and
-    skips those already there; returns the whole table, in ``run_bench``'s order."""
+    skips those already there; returns the whole table, in ``run_bench``'s order. Given
+    the ``request`` that made ``specs``, on ``workers`` processes or a dask ``scheduler``
+    (:func:`probavoid.parallel.run_bench_parallel`)."""
     import pandas as pd
 
     from probavoid.bench import run_bench
+    from probavoid.parallel import run_bench_parallel
 
     params = params or {}
 
@@ -251,8 +259,13 @@ def resumable_bench(
         if on_episode is not None:
             on_episode(row)
 
-    run_bench(specs, planners, {p: dict(v) for p, v in params.items()}, on_episode=commit,
-              skip=lambda spec, planner: key(spec, planner) in store)
+    plain = {p: dict(v) for p, v in params.items()}
+    done = lambda spec, planner: key(spec, planner) in store  # noqa: E731
+    if request is None:
+        run_bench(specs, planners, plain, on_episode=commit, skip=done)
+    else:
+        run_bench_parallel(request, planners, plain, workers=workers, scheduler=scheduler,
+                           on_episode=commit, skip=done)  # fmt: skip
     return pd.DataFrame([store[key(s, p)] for s in specs for p in planners])
 
 

@@ -57,6 +57,7 @@ __all__ = [
     "DEFAULT_TRACK_WIDTH",
     "DEFAULT_W_MAX",
     "chord_samples",
+    "chord_samples_each",
     "default_limits",
     "limits_report",
     "make_robot_model",
@@ -784,18 +785,26 @@ def chord_samples(model: RobotModel, command: ArrayLike, dt: float, tolerance: f
     ``n = ceil(sqrt(|v| |omega| dt^2 / (8 tolerance)))``, and at least ``|omega| dt / pi``
     so that no sub-arc turns by more than half a circle (where the bound holds).
     """
+    each = chord_samples_each(model, command, dt, tolerance)
+    return int(each.max()) if each.size else 1
+
+
+def chord_samples_each(
+    model: RobotModel, command: ArrayLike, dt: float, tolerance: float = 1e-3
+) -> NDArray[np.intp]:
+    """:func:`chord_samples` of each command of ``command (..., 2)`` on its own: ``(...)``
+    (a batch of episodes sampled so is sampled as each episode alone would be)."""
     u = as_points(command, "command")
     h = _as_dt(dt)
     tol = positive(tolerance, "tolerance")
     if u.size == 0:
-        return 1
+        return np.ones(u.shape[:-1], dtype=np.intp)
     speed, rate = model._turning(u)
     angle = rate * h
     need = np.maximum(np.sqrt(speed * angle * h / (8.0 * tol)), angle / np.pi)
-    worst = float(np.max(need))
-    if not worst <= _MAX_CHORDS:
+    if not np.all(need <= _MAX_CHORDS):
         raise ValueError(f"tolerance: {tol!r} m needs more than {_MAX_CHORDS} chords for this step")
-    return max(1, math.ceil(worst))
+    return np.maximum(1, np.ceil(need)).astype(np.intp)
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from probavoid import kernel
 from probavoid._checks import positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
-from probavoid.robot import chord_samples
+from probavoid.robot import chord_samples_each
 from probavoid.sim.collision import swept_min_distance
 from probavoid.sim.scenario import (
     BatchTracks,
@@ -616,14 +616,21 @@ class BatchEpisodes:
         state = self.state[idx]
         self.commands[idx, t] = u
         applied = model.clip(state, u, self.dt)
-        k = chord_samples(model, applied, self.dt)
-        path = model.positions(state, applied, self.dt, k)  # (n, k + 1, 2)
         new = model.step(state, applied, self.dt)
-        swept = self._swept_along(idx, path)
+        # Each episode's path in its own number of chords: as it would be alone.
+        ks = chord_samples_each(model, applied, self.dt)
+        swept = np.empty((idx.size, self.positions.shape[2]))
+        paths = []
+        for k in np.unique(ks):
+            rows = np.flatnonzero(ks == k)
+            path = model.positions(state[rows], applied[rows], self.dt, int(k))  # (m, k+1, 2)
+            swept[rows] = self._swept_along(idx[rows], path)
+            paths.append((rows, path))
         self._advance_numpy(idx, new[:, :2].copy(), swept)
         self.state[idx] = new
         self.states[idx, t + 1] = new
-        self._check_walls(idx, path)
+        for rows, path in paths:
+            self._check_walls(idx[rows], path)
         self.steps[idx] = t + 1
         self.t = t + 1
         return self.clear[idx, t]
