@@ -318,3 +318,21 @@ def test_the_animations_draw_the_map_on_every_frame(
                                dpi=30)
     with Image.open(out) as im:
         assert im.n_frames == 5
+
+
+def test_a_crowd_is_one_legend_entry_not_one_per_person() -> None:
+    from probavoid.sim import ObstacleTracks
+
+    n, t = P.LEGEND_OBSTACLES + 30, 5
+    rng = np.random.default_rng(0)
+    pos = np.cumsum(rng.normal(0, 0.1, (t, n, 2)), axis=0) + rng.uniform(-5, 5, (1, n, 2))
+    tracks = ObstacleTracks(pos, np.ones((t, n), dtype=bool), np.full(n, 0.2))
+    fig = matplotlib.figure.Figure()
+    ax = fig.add_subplot()
+    P._draw_tracks(ax, tracks)
+    labels = [a.get_label() for a in ax.get_lines() if not a.get_label().startswith("_")]
+    assert labels == [f"obstacles ({n})"]
+    few = ObstacleTracks(pos[:, :3], np.ones((t, 3), dtype=bool), np.full(3, 0.2))
+    ax2 = fig.add_subplot()
+    P._draw_tracks(ax2, few)
+    assert [a.get_label() for a in ax2.get_lines()][:2] == ["obstacle 0 path", "obstacle 0 start"]

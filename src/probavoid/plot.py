@@ -304,17 +304,31 @@ def closest_approach(result: EpisodeResult) -> ClosestApproach:
 # --- drawing pieces shared by the episode figures ----------------------------------------
 
 
+#: Obstacles named one by one in a figure's legend; more are a crowd under one entry.
+LEGEND_OBSTACLES = 12
+
+
 def _draw_tracks(
     ax: Axes, tracks: ObstacleTracks, upto: int | None = None, labels: bool = True
 ) -> None:
-    """Each obstacle's path (dots at the samples) up to sample ``upto``, start as a square."""
+    """Each obstacle's path (dots at the samples) up to sample ``upto``, start as a square.
+    Up to :data:`LEGEND_OBSTACLES` obstacles are named in the legend one by one; a crowd
+    (a dense recording has hundreds) is drawn thinner, under one legend entry."""
     last = tracks.n_samples if upto is None else upto + 1
     multi = tracks.n_obstacles > 1
+    crowd = tracks.n_obstacles > LEGEND_OBSTACLES
+    named = False
     for j in range(tracks.n_obstacles):
         pos = tracks.positions[:last, j][tracks.present[:last, j]]
         if len(pos) == 0:
             continue
         c = _obstacle_color(j)
+        if crowd:
+            label = None if named or not labels else f"obstacles ({tracks.n_obstacles})"
+            named = True
+            ax.plot(pos[:, 0], pos[:, 1], color=c, lw=0.8, alpha=0.6, label=label)
+            ax.plot([pos[0, 0]], [pos[0, 1]], marker="s", color=c, ms=4, ls="none", alpha=0.6)
+            continue
         name = f"obstacle {j}" if multi else "obstacle"
         ax.plot(pos[:, 0], pos[:, 1], color=c, lw=1.4, marker=".", ms=4,
                 label=f"{name} path" if labels else None)
