@@ -126,9 +126,10 @@ def report(planner: str, facts: list[dict[str, Any]]) -> list[str]:
     for status in ("success", "collision", "timeout", "stuck"):
         sel = [f for f in facts if f["status"] == status]
         if sel:
+            blocked = mean([f["blocked"] for f in sel]) if planner == "predictive" else "-"
             lines.append(
                 f"  {status}: steps stopped {mean([f['stopped'] for f in sel])}, "
-                f"steps blocked {mean([f['blocked'] for f in sel])}, "
+                f"steps blocked {blocked}, "
                 f"progress {mean([f['progress'] for f in sel])}, "
                 f"path / straight line {mean([f['path_ratio'] for f in sel])}"
             )
