@@ -4,7 +4,7 @@ The registry (:mod:`probavoid.planners.base`) knows no planner; each module belo
 registers its own with :func:`register_planner` when this package is imported.
 """
 
-from probavoid.planners import peers, potential, predictive, replay, risk, sampled  # noqa: F401
+from probavoid.planners import peers, potential, predictive, replay, sampled  # noqa: F401
 from probavoid.planners.base import (
     EpisodeInfo,
     Planner,
