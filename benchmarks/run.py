@@ -216,6 +216,70 @@ def latency(quick: bool) -> None:
     record("a.field_step.numpy.N=10", t * 1e6, "us", note="PotentialField.step, regions given")
 
 
+def erratic_walkers(rng: np.random.Generator, n: int, t: int = 8, dt: float = 0.25) -> np.ndarray:
+    """(n, t, 2) walkers at 1 m/s within 4 m of a robot at the origin whose heading turns
+    at random every step (0.8 rad standard deviation): the paper suite's erratic movers,
+    which send ``predictive`` to its sampled MPC."""
+    heading = rng.uniform(0, 2 * np.pi, (n, 1)) + np.cumsum(rng.normal(0, 0.8, (n, t - 1)), 1)
+    moves = dt * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    path = np.concatenate([np.zeros((n, 1, 2)), np.cumsum(moves, axis=1)], axis=1)
+    return rng.uniform(-4, 4, (n, 1, 2)) + path - path[:, -1:]
+
+
+#: Planners and crowd sizes of the planning-latency measurement (issue 22's targets: the
+#: recommended planner within 2 / 5 ms (median / 99th percentile) at 20 people, 5 / 10 at 100).
+LATENCY_PLANNERS = ("paper", "predictive", "sampled")
+LATENCY_PEOPLE = (5, 20, 100)
+
+
+def planning_latency(quick: bool) -> None:
+    """One robot's ``plan()`` among erratic walkers (a fresh crowd each call), after a
+    warm-up: median and 99th percentile."""
+    from probavoid.planners.base import EpisodeInfo
+
+    calls = 40 if quick else 200
+    targets = {20: (2.0, 5.0), 100: (5.0, 10.0)}
+    for name in LATENCY_PLANNERS:
+        for n in LATENCY_PEOPLE:
+            rng = np.random.default_rng(n)
+            planner = pa.make_planner(name)
+            planner.reset(EpisodeInfo(dt=0.25, speed=1.0))
+            x, goal = np.zeros(2), np.array([10.0, 0.0])
+            times = []
+            for k in range(calls + 5):
+                hist = list(erratic_walkers(rng, n))
+                t0 = time.perf_counter()
+                planner.plan(x, goal, hist)
+                if k >= 5:
+                    times.append(time.perf_counter() - t0)
+            med, p99 = (float(np.percentile(times, q)) * 1e3 for q in (50, 99))
+            target = targets.get(n) if name == "predictive" else None
+            met = None if target is None else bool(med <= target[0] and p99 <= target[1])
+            record(f"h.plan.{name}.N={n}", med, "ms",
+                   f"<= {target[0]:g} / {target[1]:g} ms" if target else None, met,
+                   f"median of {calls} calls, 99th percentile {p99:.2f} ms")
+            record(f"h.plan.{name}.N={n}.p99", p99, "ms")
+
+
+def bench_speedup(quick: bool) -> None:
+    """``probavoid bench`` as a whole on one worker and on two: wall time and the JSON."""
+    n = "40" if quick else "500"  # the acceptance runs' size
+    cmd = [*_probavoid_command(), "bench", "--suite", "crowd", "--planners",
+           "orca,predictive", "--episodes", n, "--first-seed", "100", "--json"]  # fmt: skip
+    walls, outs = {}, {}
+    for w in (1, 2):
+        t0 = time.perf_counter()
+        run = subprocess.run([*cmd, "--workers", str(w)], check=True, capture_output=True,
+                             text=True)  # fmt: skip
+        walls[w], outs[w] = time.perf_counter() - t0, json.loads(run.stdout)
+    same = outs[1] == outs[2]
+    speedup = walls[1] / walls[2]
+    record("h.bench.speedup", speedup, "x", ">= 1.7x, same JSON", bool(speedup >= 1.7 and same),
+           f"`probavoid bench --suite crowd --planners orca,predictive --episodes {n}` as a "
+           f"whole: {walls[1]:.1f} s on --workers 1, {walls[2]:.1f} s on 2; "
+           f"JSON {'identical' if same else 'DIFFERENT'}")
+
+
 # --- (b) batch throughput ---------------------------------------------------------------------
 
 
@@ -700,6 +764,19 @@ def performance_block(report: dict[str, Any]) -> str:
         f"| dask sweep, 2 workers over 1 | {v('f.sweep.speedup', '.2f')}× "
         f"({v('f.sweep.1worker')} s → {v('f.sweep.2workers')} s; from a cold start "
         f"{v('f.sweep.speedup_cold', '.2f')}×) | |",
+        *[
+            f"| (h) `{name}.plan()` among erratic walkers, N = 5 / 20 / 100: median (99th "
+            f"percentile) | " + " / ".join(
+                f"{v(f'h.plan.{name}.N={n}', '.2f')} ({v(f'h.plan.{name}.N={n}.p99', '.1f')})"
+                for n in LATENCY_PEOPLE
+            ) + " ms | " + (
+                f"≤ 2 (5) at 20 ({ok('h.plan.predictive.N=20')}), ≤ 5 (10) at 100 "
+                f"({ok('h.plan.predictive.N=100')})" if name == "predictive" else ""
+            ) + " |"
+            for name in LATENCY_PLANNERS
+        ],
+        f"| (h) `probavoid bench` on 2 workers over 1, crowd suite | "
+        f"{v('h.bench.speedup', '.2f')}× | ≥ 1.7× ({ok('h.bench.speedup')}) |",
         f"| `import probavoid` (a fresh process) | {v('g.import', '.3f')} s | ≤ 0.3 s "
         f"({ok('g.import')}) |",
         f"| `probavoid --help` (a fresh process) | {v('g.help', '.3f')} s | ≤ 0.5 s "
@@ -820,6 +897,8 @@ def main() -> None:
             ("import and compilation", startup),
             ("(0) end to end", lambda: end_to_end(args.quick)),
             ("(a) latency", lambda: latency(args.quick)),
+            ("(h) planning latency", lambda: planning_latency(args.quick)),
+            ("(h) bench on every core", lambda: bench_speedup(args.quick)),
             ("(b) throughput and scaling", lambda: report.__setitem__(
                 "scaling", throughput(args.quick, args.out))),
             ("(c) suites", lambda: suites(args.quick)),

@@ -34,7 +34,7 @@ def test_chunks_cover_every_episode_once_in_order() -> None:
 
 
 CASES = [
-    pytest.param(SuiteRequest.of("paper", 4), ("straight", "paper"), id="paper-batch-kernel"),
+    pytest.param(SuiteRequest.of("paper", 4), ("paper", "orca"), id="paper-batch-kernel"),
     pytest.param(SuiteRequest.of("crowd", 24, 7), ("straight", "orca"), id="crowd"),
     pytest.param(
         SuiteRequest.of("crowd", 20, 3, kinematics="unicycle", visible=True),
@@ -98,3 +98,60 @@ def test_cli_workers_zero_is_one_line_exit_2() -> None:
     res = CliRunner().invoke(app, ["bench", "--suite", "crowd", "--workers", "0"])
     assert res.exit_code == 2
     assert "--workers: must be >= 1, got 0" in res.output
+
+
+def test_a_worker_does_not_outlive_a_killed_parent(tmp_path: Path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pid_file = tmp_path / "worker.pid"
+    script = tmp_path / "parent.py"  # spawn pickles job by name: a file, not -c
+    script.write_text(f"""
+import multiprocessing, os, time
+from concurrent.futures import ProcessPoolExecutor
+from probavoid.parallel import _exit_with_parent
+
+def job(path):
+    open(path, "w").write(str(os.getpid()))
+    time.sleep(60)
+
+if __name__ == "__main__":
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_exit_with_parent, initargs=(os.getpid(),))
+    pool.submit(job, {str(pid_file)!r})
+    time.sleep(60)
+""")
+    parent = subprocess.Popen([sys.executable, str(script)])
+    try:
+        deadline = time.monotonic() + 30
+        while not (pid_file.exists() and pid_file.read_text()) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        worker = int(pid_file.read_text())
+        parent.send_signal(signal.SIGKILL)  # no chance to shut its pool down
+        parent.wait(10)
+        deadline = time.monotonic() + 10
+        alive = True
+        while alive and time.monotonic() < deadline:
+            try:
+                os.kill(worker, 0)
+                time.sleep(0.1)
+            except ProcessLookupError:
+                alive = False
+        assert not alive, "the worker ran on after its parent was killed"
+    finally:
+        parent.kill()
+
+
+def test_compiled_planners_alone_stay_in_this_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    import probavoid.parallel as par
+
+    def no_workers(*args: object) -> None:
+        raise AssertionError("started workers for a run of batch kernels")
+
+    monkeypatch.setattr(par, "_map_unordered", no_workers)
+    request_ = SuiteRequest.of("paper", 20)
+    df = run_bench_parallel(request_, ("straight", "paper"), workers=2)
+    pd.testing.assert_frame_equal(df, run_bench(request_.specs(), ("straight", "paper")))
