@@ -658,6 +658,12 @@ class PredictivePlanner(Planner):
         dist_goal = float(np.hypot(*(goal - x)))
         if dist_goal < self._best - self.progress_m:
             self._best = dist_goal
+        if self._handed_off(x, goal, histories, dt):
+            assert self._mpc is not None
+            step = self._mpc.plan(x, goal, histories, dt) - x
+            self.steps += 1
+            self._prev_step = step.copy()
+            return np.asarray(x + step, dtype=np.float64)
         self._room = self._has_room(x, histories)
         cand = self.candidates(x, goal, reach)
         rep = np.zeros(cand.shape[0])
@@ -683,16 +689,6 @@ class PredictivePlanner(Planner):
             )
             cost = cost + self.gain * wall_rep
         step = cand[pick(cost, wall_clear)]
-        if self._mpc is not None:
-            erratic = bool(histories) and self._hand_off(histories, dt)
-            late = self.handoff_late and self._mpc.deadline_near(x, goal, dt)
-            if histories and (erratic or late):
-                step = self._mpc.plan(x, goal, histories, dt) - x
-                self.mode = "mpc"
-                self.mpc_steps += 1
-            else:
-                self._mpc.note_progress(x, goal)  # the MPC's watchdog clock runs on
-                self.mode = "field"
         self.steps += 1
         self._prev_step = step.copy()
         x_next = x + step
@@ -745,6 +741,12 @@ class PredictivePlanner(Planner):
         dist_goal = float(np.hypot(*(goal - x)))
         if dist_goal < self._best - self.progress_m:
             self._best = dist_goal
+        if self._handed_off(x, goal, histories, dt):
+            assert self._mpc is not None
+            command = self._mpc.command(state, goal, histories, dt)
+            self.steps += 1
+            self._prev_step = np.array(model.step(state, command, dt)[:2] - x, dtype=np.float64)
+            return np.array(command, dtype=np.float64)
         self._room = self._has_room(x, histories)
         first = self.model_candidates(model, state, goal, dt)  # (C, 2)
         steps = self.horizon_steps(dt)
@@ -783,20 +785,28 @@ class PredictivePlanner(Planner):
             cost = cost + self.gain * wall_rep
         best = pick(cost, wall_clear)
         command, step = first[best], delta[best]
-        if self._mpc is not None:
-            erratic = bool(histories) and self._hand_off(histories, dt)
-            late = self.handoff_late and self._mpc.deadline_near(x, goal, dt)
-            if histories and (erratic or late):
-                command = self._mpc.command(state, goal, histories, dt)
-                step = model.step(state, command, dt)[:2] - x
-                self.mode = "mpc"
-                self.mpc_steps += 1
-            else:
-                self._mpc.note_progress(x, goal)
-                self.mode = "field"
         self.steps += 1
         self._prev_step = np.array(step, dtype=np.float64)
         return np.array(command, dtype=np.float64)
+
+    def _handed_off(
+        self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
+    ) -> bool:
+        """Whether the sampled MPC plans this step (an erratic mover is tracked, or the
+        watchdog's deadline is within its horizon: the module docstring), decided before
+        the field is computed, so a step handed off costs the MPC's time alone. If not,
+        the MPC's watchdog clock runs on. Sets ``mode`` and counts ``mpc_steps``."""
+        if self._mpc is None:
+            return False
+        erratic = bool(histories) and self._hand_off(histories, dt)
+        late = self.handoff_late and self._mpc.deadline_near(x, goal, dt)
+        if histories and (erratic or late):
+            self.mode = "mpc"
+            self.mpc_steps += 1
+            return True
+        self._mpc.note_progress(x, goal)
+        self.mode = "field"
+        return False
 
     def _has_room(self, x: FloatArray, histories: list[FloatArray]) -> bool:
         """Room to commit to the far holds: every obstacle farther than ``far_m``."""

@@ -47,8 +47,10 @@ the cheapest plan's first step.
   does not (a robot already nearer may move as long as it comes no nearer).
 
 The futures are drawn from a generator seeded at every :meth:`SampledPlanner.reset`, so an
-episode replays exactly. The hit test is compiled (numba, :mod:`probavoid.planners._hits`),
-loaded on the first plan.
+episode replays exactly. The futures' moves, the hit test and the first-step check are
+compiled (numba, :mod:`probavoid.planners._hits`, loaded on the first plan); the hit test
+skips, exactly, the obstacles whose futures' box keeps out of a plan step's reach, and the
+futures a plan has already hit.
 """
 
 from __future__ import annotations
@@ -148,15 +150,11 @@ def first_step_clearance(
     its disc (offset ``disc_c (N, 2)``, radius ``disc_r (N,)``), between the robot going
     ``x -> first (P, 2)`` and the obstacles going from ``pos (N, 2)``: at the fraction
     ``tau`` of the step the obstacle is within ``tau * disc_r`` of ``pos + tau * disc_c``."""
-    tau = np.linspace(0.0, 1.0, 21)
-    move = first - x
-    q = (pos - x)[None, None] + tau[None, :, None, None] * (
-        disc_c[None, None] - move[:, None, None]
-    )
-    return (np.hypot(q[..., 0], q[..., 1]) - tau[None, :, None] * disc_r[None, None]).min(
-        axis=(1, 2)
-    )
+    from probavoid.planners import _hits
 
+    return np.asarray(_hits.first_step_clearance(
+        np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(first, dtype=np.float64),
+        pos, disc_c, disc_r, np.linspace(0.0, 1.0, 21)))  # fmt: skip
 
 def path_disc_clearance(
     path: FloatArray, pos: FloatArray, disc_c: FloatArray, disc_r: FloatArray
@@ -164,12 +162,9 @@ def path_disc_clearance(
     """``(P,)`` :func:`first_step_clearance` for a first step along any path: ``path
     (P, S + 1, 2)`` the robot's positions at the fractions ``tau = 0, 1/S, ..., 1`` of the
     step (an arc, for a unicycle)."""
-    tau = np.arange(path.shape[1], dtype=np.float64) / (path.shape[1] - 1)
-    q = (pos[None, None] + tau[None, :, None, None] * disc_c[None, None]) - path[:, :, None]
-    return (np.hypot(q[..., 0], q[..., 1]) - tau[None, :, None] * disc_r[None, None]).min(
-        axis=(1, 2)
-    )
+    from probavoid.planners import _hits
 
+    return np.asarray(_hits.path_disc_clearance(np.ascontiguousarray(path), pos, disc_c, disc_r))
 
 def model_plans(
     model: RobotModel,
@@ -200,6 +195,26 @@ def wall_hits(walls: StaticMap, plans: FloatArray, reach: float, gamma: float) -
     hit = step_wall_clearance(walls, plans[:, 0], plans[:, 1:]) < reach  # (P, H)
     first = np.argmax(hit, axis=1)
     return np.asarray(np.where(hit.any(axis=1), gamma ** first.astype(np.float64), 0.0))
+
+
+def _polar_laws(seen: FloatArray) -> FloatArray:
+    """``(n, 5)`` for the moves seen ``(n, k >= 2, 2)``: the reference heading (the mean
+    direction seen) and the ranges the future speeds and headings (relative to it) are
+    drawn from, uniformly: between the least and the greatest seen, each widened by
+    ``range / (k - 1)`` at both ends (the unbiased estimate of a uniform law's support),
+    speeds at least 0, headings within a half turn."""
+    k = seen.shape[1]
+    speed = np.hypot(seen[..., 0], seen[..., 1])
+    total = seen.sum(axis=1)
+    ref = np.array([math.atan2(ty, tx) if math.hypot(tx, ty) > 1e-12 else 0.0
+                    for tx, ty in total.tolist()])  # fmt: skip
+    rel = (np.arctan2(seen[..., 1], seen[..., 0]) - ref[:, None] + np.pi) % (2 * np.pi) - np.pi
+    lo_s, hi_s = speed.min(axis=1), speed.max(axis=1)
+    lo_h, hi_h = rel.min(axis=1), rel.max(axis=1)
+    ws, wh = (hi_s - lo_s) / (k - 1), (hi_h - lo_h) / (k - 1)
+    speeds = (np.maximum(lo_s - ws, 0.0), hi_s + ws)
+    headings = (np.maximum(lo_h - wh, -np.pi), np.minimum(hi_h + wh, np.pi))
+    return np.stack([ref, *speeds, *headings], axis=1)
 
 
 @register_planner("sampled")
@@ -321,45 +336,51 @@ class SampledPlanner(Planner):
         return np.asarray(~(ahead < self._best - self.progress_m).any(axis=1))
 
     def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
-        """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first."""
-        m, h, n = self.n_futures, self.steps(dt), len(histories)
-        moves = np.empty((m, h, n, 2))
-        pos = np.empty((n, 2))
-        for i, hist in enumerate(histories):
-            pos[i] = hist[-1]
-            seen = np.diff(hist, axis=0)[-self.window :]
-            k = len(seen)
-            if k == 0:  # seen once: anywhere within unknown_speed * dt each step
-                r = self.unknown_speed * dt * np.sqrt(self.rng.uniform(0.0, 1.0, (m, h)))
-                a = self.rng.uniform(0.0, 2 * np.pi, (m, h))
-                moves[:, :, i] = np.stack([r * np.cos(a), r * np.sin(a)], -1)
-                continue
-            if k >= 2:
-                moves[:, :, i] = self._polar_moves(seen, (m, h))
-                continue
-            # one move seen: that move, jittered by half its length
-            pick = seen[self.rng.integers(0, k, (m, h))]
-            scale = float(np.hypot(*seen.T).mean()) / (k + 1)
-            moves[:, :, i] = pick + scale * self.rng.standard_normal((m, h, 2))
-        start = np.broadcast_to(pos, (m, 1, n, 2))
-        return np.concatenate([start, pos + np.cumsum(moves, axis=1)], axis=1)
+        """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first.
 
-    def _polar_moves(self, seen: FloatArray, shape: tuple[int, int]) -> FloatArray:
-        """Moves with speed and heading drawn independently and uniformly between the least
-        and the greatest seen, each range widened by ``range / (k - 1)`` at both ends for
-        ``k`` moves seen (the unbiased estimate of a uniform law's support); headings
-        relative to the mean direction of the moves seen, speeds at least 0."""
-        k = len(seen)
-        speed = np.hypot(seen[:, 0], seen[:, 1])
-        total = seen.sum(axis=0)
-        ref = math.atan2(total[1], total[0]) if np.hypot(*total) > 1e-12 else 0.0
-        rel = (np.arctan2(seen[:, 1], seen[:, 0]) - ref + np.pi) % (2 * np.pi) - np.pi
-        lo_s, hi_s = float(speed.min()), float(speed.max())
-        lo_h, hi_h = float(rel.min()), float(rel.max())
-        ws, wh = (hi_s - lo_s) / (k - 1), (hi_h - lo_h) / (k - 1)
-        s = self.rng.uniform(max(lo_s - ws, 0.0), hi_s + ws, shape)
-        a = ref + self.rng.uniform(max(lo_h - wh, -np.pi), min(hi_h + wh, np.pi), shape)
-        return np.stack([s * np.cos(a), s * np.sin(a)], -1)
+        Vectorised over obstacles; the draws are those of one obstacle after another (a
+        uniform pair per future step, or a Gaussian for an obstacle with one move seen),
+        so the futures depend on the seed and the obstacles' order only."""
+        m, h, n = self.n_futures, self.steps(dt), len(histories)
+        pos = np.empty((n, 2))
+        kind = np.empty(n, dtype=np.int8)  # moves seen: 0, 1, or 2 and more
+        law = np.zeros((n, 5))  # kind 2: ref, low/high speed, low/high heading; kind 1: move, scale
+        recent: dict[int, list[int]] = {}
+        for i, hist in enumerate(histories):
+            recent.setdefault(min(len(hist), self.window + 1), []).append(i)
+        for t_len, idx_list in recent.items():
+            idx = np.array(idx_list, dtype=np.intp)
+            stacked = np.stack([histories[i][-t_len:] for i in idx_list])
+            pos[idx] = stacked[:, -1]
+            k = t_len - 1
+            kind[idx] = min(k, 2)
+            if k == 1:
+                seen = stacked[:, 1] - stacked[:, 0]
+                law[idx, :2] = seen
+                law[idx, 2] = np.hypot(seen[:, 0], seen[:, 1]) / (k + 1)
+            elif k >= 2:
+                law[idx] = _polar_laws(np.diff(stacked, axis=1))
+        from probavoid.planners import _hits
+
+        u = np.zeros((n, 2, m, h))
+        slot = np.cumsum(kind == 1) - 1
+        jitter = np.empty((int(slot[-1]) + 1 if n else 0, m, h, 2))
+        start = 0
+        while start < n:  # one draw per run of obstacles that draw uniforms
+            if kind[start] == 1:
+                jitter[slot[start]] = self._one_move_jitter((m, h))
+                start += 1
+                continue
+            stop = start
+            while stop < n and kind[stop] != 1:
+                stop += 1
+            u[start:stop] = self.rng.random((stop - start, 2, m, h))
+            start = stop
+        return np.asarray(_hits.futures(pos, kind, law, u, jitter, slot, self.unknown_speed * dt))
+
+    def _one_move_jitter(self, shape: tuple[int, int]) -> FloatArray:
+        """A standard normal move per future step, ``shape + (2,)``."""
+        return self.rng.standard_normal((*shape, 2))
 
     def reach_discs(
         self, histories: list[FloatArray], dt: float
