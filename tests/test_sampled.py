@@ -81,7 +81,7 @@ def test_the_first_step_clearance_takes_the_worst_move_in_the_disc() -> None:
 
 
 def test_an_obstacle_seen_once_may_go_anywhere_within_the_unknown_speed() -> None:
-    planner = SampledPlanner(unknown_speed=1.5)
+    planner = SampledPlanner(futures=128, unknown_speed=1.5)
     planner.reset(EpisodeInfo(dt=0.4))
     fut = planner.futures([np.array([[1.0, 2.0]])], 0.4)
     assert fut.shape == (128, 11, 1, 2)  # 10 steps of 0.4 s: 4 s
@@ -236,7 +236,7 @@ def test_the_horizon_is_in_steps_or_seconds_whichever_is_longer() -> None:
     assert SampledPlanner(horizon_s=0.0).steps(0.25) == 8
     planner.reset(EpisodeInfo(speed=1.0, dt=0.25))
     fut = planner.futures([np.array([[2.0, 0.0], [2.1, 0.0]])], 0.25)
-    assert fut.shape == (128, 17, 1, 2)
+    assert fut.shape == (32, 17, 1, 2)  # 32 futures by default
 
 
 # --- a robot model and walls ------------------------------------------------------------

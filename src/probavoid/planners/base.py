@@ -269,6 +269,11 @@ def _as_history_list(histories: Histories) -> list[FloatArray]:
             raise ValueError(f"histories: expected (N, T, 2), got {arr.shape}")
         return list(arr)
     items = cast(Sequence[ArrayLike], histories)
+    if items and all(
+        isinstance(h, np.ndarray) and h.dtype == np.float64 and h.ndim == 2
+        and h.shape[0] >= 1 and h.shape[1] == 2 for h in items
+    ) and np.isfinite(np.concatenate(cast(list[FloatArray], items))).all():  # fmt: skip
+        return list(cast(list[FloatArray], items))  # float arrays, all finite: as they are
     return [as_history(h, f"histories[{i}]") for i, h in enumerate(items)]
 
 

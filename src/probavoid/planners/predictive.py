@@ -660,7 +660,7 @@ class PredictivePlanner(Planner):
             self._best = dist_goal
         if self._handed_off(x, goal, histories, dt):
             assert self._mpc is not None
-            step = self._mpc.plan(x, goal, histories, dt) - x
+            step = self._mpc._plan(x, goal, histories, dt) - x  # the inputs are checked
             self.steps += 1
             self._prev_step = step.copy()
             return np.asarray(x + step, dtype=np.float64)

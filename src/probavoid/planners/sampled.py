@@ -223,7 +223,8 @@ class SampledPlanner(Planner):
 
     Parameters
     ----------
-    futures : sampled futures per obstacle (128).
+    futures : sampled futures per obstacle (32; 64 and 128 plan alike on the development
+        seeds, docs/predictive.md).
     horizon, horizon_s : plan length: ``horizon`` steps (8), or ``horizon_s`` seconds (4)
         if that is more (:meth:`steps`).
     lam : weight of the risk against the mean distance to the goal in steps (320).
@@ -245,7 +246,7 @@ class SampledPlanner(Planner):
 
     def __init__(
         self,
-        futures: int = 128,
+        futures: int = 32,
         horizon: int = 8,
         horizon_s: float = 4.0,
         lam: float = 320.0,
