@@ -55,6 +55,7 @@ futures a plan has already hit.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING, ClassVar
 
@@ -125,6 +126,24 @@ def robot_plans(
     """``(P, horizon + 1, 2)`` robot positions: each heading at ``step`` and ``step / 2``
     held for each of ``holds`` steps, standing still as long, then at ``step`` straight for
     the goal (stopping on it); last, straight for the goal from the start."""
+    move, k, t, held_steps = _plan_moves(step, horizon, headings, holds)
+    held = x + held_steps[..., None] * move[:, None, :]
+    turn = x + k[:, None] * move
+    g = goal - turn
+    dist = np.hypot(g[:, 0], g[:, 1])
+    unit = g / np.maximum(dist, 1e-12)[:, None]
+    go = np.minimum(np.maximum(t - k[:, None], 0.0) * step, dist[:, None])
+    pos = held + go[..., None] * unit[:, None, :]
+    return np.concatenate([np.broadcast_to(x, (k.size, 1, 2)), pos], axis=1)
+
+
+@functools.lru_cache(maxsize=16)
+def _plan_moves(
+    step: float, horizon: int, headings: int, holds: tuple[int, ...]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """What :func:`robot_plans` shares between calls: each plan's move per step ``(P, 2)``,
+    the steps it is held ``(P,)``, the steps ``1..horizon`` ``(1, H)`` and the steps of the
+    move taken by step ``t`` ``(P, H)`` (read-only)."""
     ang = np.linspace(0.0, 2 * np.pi, headings, endpoint=False)
     a = np.concatenate([np.repeat(np.tile(ang, 2), len(holds)), np.zeros(len(holds) + 1)])
     s = np.concatenate(
@@ -133,14 +152,10 @@ def robot_plans(
     k = np.concatenate([np.tile(holds, 2 * headings), holds, [0]]).astype(np.float64)
     t = np.arange(1, horizon + 1, dtype=np.float64)[None, :]
     move = s[:, None] * np.stack([np.cos(a), np.sin(a)], -1)
-    held = x + np.minimum(t, k[:, None])[..., None] * move[:, None, :]
-    turn = x + k[:, None] * move
-    g = goal - turn
-    dist = np.hypot(g[:, 0], g[:, 1])
-    unit = g / np.maximum(dist, 1e-12)[:, None]
-    go = np.minimum(np.maximum(t - k[:, None], 0.0) * step, dist[:, None])
-    pos = held + go[..., None] * unit[:, None, :]
-    return np.concatenate([np.broadcast_to(x, (a.size, 1, 2)), pos], axis=1)
+    out = (move, k, t, np.minimum(t, k[:, None]))
+    for arr in out:
+        arr.flags.writeable = False
+    return out
 
 
 def first_step_clearance(
