@@ -31,7 +31,7 @@ def test_observations_every_dt_come_back_unchanged() -> None:
     rng = np.random.default_rng(0)
     seen = []
     for n in range(8):
-        p = rng.normal(size=2)
+        p = 0.1 * rng.normal(size=2)
         seen.append(p)
         tr.update(0.1 * n, {"a": p})  # 0.1 * n is not exact in binary: times snap
     (h,) = tr.histories()
@@ -61,21 +61,26 @@ def test_history_starts_at_the_first_observation_and_is_capped() -> None:
 
 
 def test_ids_appear_disappear_and_a_long_absence_starts_a_new_track() -> None:
-    tr = pa.Tracker(dt=0.2, forget_after=0.5)
+    tr = pa.Tracker(dt=0.2, forget_after=0.5, keep_s=0.3)
     tr.update(0.0, {"a": walker(0.0), "b": [5.0, 5.0]})
     tr.update(0.2, {"a": walker(0.2), "b": [5.0, 5.2]})
-    tr.update(0.4, {"b": [5.0, 5.4], "c": [0.0, 0.0]})  # a missed, c appears
-    assert tr.ids == ["b", "c"]
+    tr.update(0.4, {"b": [5.0, 5.4], "c": [0.0, 0.0]})  # a missed, c appears: a is kept
+    assert tr.ids == ["a", "b", "c"]
+    np.testing.assert_allclose(tr.ages(), [0.2, 0.0, 0.0])
+    np.testing.assert_allclose(tr.histories()[0][-1], walker(0.4), atol=1e-12)  # carried on
     tr.update(0.6, {"a": walker(0.6), "b": [5.0, 5.6]})  # a back after 0.4 s: same track
-    assert tr.ids == ["a", "b"]
+    assert tr.ids == ["a", "b", "c"]  # c unseen for 0.2 s: kept
     ids, hists = tr.snapshot()
     np.testing.assert_allclose(hists[0], walker(np.array([0.0, 0.2, 0.4, 0.6])), atol=1e-12)
     tr.update(0.8, {"b": [5.0, 5.8]})
+    assert tr.ids == ["a", "b"]  # c unseen for 0.4 s > keep_s
     tr.update(1.1, {"b": [5.0, 6.1]})
+    assert tr.ids == ["b"]
     tr.update(1.4, {"a": walker(1.4), "b": [5.0, 6.4]})  # a gone 0.8 s > 0.5 s: new track
     ids, hists = tr.snapshot()
     assert ids == ["b", "a"] and len(hists[1]) == 1
     assert len(hists[0]) == 8  # b: 1.4 back to 0.0 every 0.2 s
+    assert tr.stats.reused_ids == 1 and tr.stats.coasted == 3  # a at 0.4, c at 0.6, a at 0.8
 
 
 def test_histories_carried_forward_to_the_cycle_time() -> None:
@@ -91,20 +96,50 @@ def test_histories_carried_forward_to_the_cycle_time() -> None:
 
 
 @pytest.mark.parametrize(
-    ("t", "frame", "match"),
+    ("t", "frame", "kind"),
     [
-        (0.5, {"a": [0.0, 0.0]}, "time order"),
-        (2.0, [("a", [0.0, 0.0]), ("a", [1.0, 0.0])], "twice"),
-        (2.0, {"a": [np.nan, 0.0]}, "finite"),
-        (2.0, {"a": [0.0, 0.0, 0.0]}, "finite"),
-        (np.inf, {}, "t: must be finite"),
+        (0.5, {"a": [0.0, 0.0]}, "out_of_order"),
+        (1.0, {"a": [0.0, 0.0]}, "duplicate_frames"),
+        (1.0, {"a": [0.1, 0.0]}, "repeated_time"),
+        (np.inf, {"a": [0.0, 0.0]}, "bad_time"),
+        (np.nan, {}, "bad_time"),
+        (2.0, [("a", [0.0, 0.0]), ("a", [1.0, 0.0])], "duplicate_ids"),
+        (2.0, {"a": [np.nan, 0.0]}, "non_finite"),
+        (2.0, {"a": [0.0, np.inf], "b": [1.0, 1.0]}, "non_finite"),
+        (1.1, {"a": [3.0, 0.0]}, "jumps"),
     ],
 )
-def test_bad_frames_are_refused_naming_the_problem(t: float, frame: object, match: str) -> None:
+def test_what_a_stream_may_send_is_dropped_or_repaired_and_counted(
+    t: float, frame: object, kind: str
+) -> None:
     tr = pa.Tracker(dt=0.25)
     tr.update(1.0, {"a": [0.0, 0.0]})
+    before = tr.stats.as_dict()
+    tr.update(t, frame)  # type: ignore[arg-type]
+    after = tr.stats.as_dict()
+    assert after[kind] == before[kind] + 1
+    assert np.isfinite(np.concatenate([np.zeros((0, 2)), *tr.histories()])).all()
+    if kind == "jumps":  # a new track: one position, not a 3 m step in 0.1 s
+        assert len(tr.histories()[0]) == 1
+
+
+@pytest.mark.parametrize(
+    ("frame", "match"),
+    [
+        ({"a": [0.0, 0.0, 0.0]}, r"observations\['a'\]: expected \(x, y\)"),
+        ({"a": "here"}, r"observations\['a'\]"),
+        ([("a",)], "pairs"),
+        (42, "expected"),
+    ],
+)
+def test_a_frame_no_stream_could_mean_is_a_value_error(frame: object, match: str) -> None:
+    tr = pa.Tracker(dt=0.25)
     with pytest.raises(ValueError, match=match):
-        tr.update(t, frame)  # type: ignore[arg-type]
+        tr.update(1.0, frame)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="dt"):
+        pa.Tracker(dt=None)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="keep_s"):
+        pa.Tracker(dt=0.25, keep_s=2.0)
 
 
 # --- ControlLoopPlanner --------------------------------------------------------------------

@@ -21,6 +21,7 @@ Nothing here needs Gymnasium.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Hashable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -39,6 +40,7 @@ __all__ = [
     "Observation",
     "PlannerPolicy",
     "Tracker",
+    "TrackerStats",
     "clip_speed",
     "model_limits_vector",
     "pack_observation",
@@ -66,14 +68,52 @@ def clip_speed(velocity: ArrayLike, speed: float, rtol: float = 0.0) -> FloatArr
 # --- Tracker -------------------------------------------------------------------------------
 
 
+@dataclass
+class TrackerStats:
+    """What :meth:`Tracker.update` received and what it did about it (counts).
+
+    Frames: ``frames`` taken; ``out_of_order`` (older than the latest, dropped),
+    ``repeated_time`` (the latest frame's time again, dropped; ``duplicate_frames`` of
+    them the same frame again), ``bad_time`` (a time that is not a finite number,
+    dropped). Observations: ``observations`` taken; ``non_finite`` (a NaN or infinite
+    coordinate, dropped), ``duplicate_ids`` (an id twice in one frame: the first kept),
+    ``jumps`` (an id that moved farther than ``max_speed × gap + jump_m`` since its last
+    observation: a new track under that id), ``reused_ids`` (an id back after
+    ``forget_after``: a new track), ``coasted`` (track-frames a visible track was kept
+    through without being seen)."""
+
+    frames: int = 0
+    out_of_order: int = 0
+    repeated_time: int = 0
+    duplicate_frames: int = 0
+    bad_time: int = 0
+    observations: int = 0
+    non_finite: int = 0
+    duplicate_ids: int = 0
+    jumps: int = 0
+    reused_ids: int = 0
+    coasted: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return dict(self.__dict__)
+
+
 class Tracker:
     """Obstacle tracks from timestamped observations, resampled to the planner's interval.
 
     Each :meth:`update` is one complete perception frame: the time ``t`` (seconds, any
-    origin, increasing) and the position of every obstacle seen then, by id. An obstacle
-    is *visible* while it is in the latest frame (as in the simulator). A track survives
-    frames that miss it for up to ``forget_after`` seconds (a dropout: the history is
-    interpolated across the gap); after a longer absence the id starts a new track.
+    origin) and the position of every obstacle seen then, by id. An obstacle is *visible*
+    while it was seen within the last ``keep_s`` seconds: a person missed by a frame or
+    two is kept, carried forward at their last velocity, rather than forgotten at once. A
+    track survives absences of up to ``forget_after`` seconds (the history is interpolated
+    across the gap); after a longer absence the id starts a new track.
+
+    What a real tracker sends is taken, or repaired, never refused: a frame out of time
+    order, a repeated time, a non-finite time is dropped; a NaN or infinite coordinate is
+    dropped; an id twice in a frame keeps its first position; an id that jumps farther than
+    a person can walk starts a new track. Each is counted in :attr:`stats`. What no stream
+    could mean is a ``ValueError``: a position that is not two numbers, a frame that is
+    not ``{id: (x, y)}`` or ``(id, (x, y))`` pairs, bad parameters.
 
     :meth:`histories` resamples every visible track at the planner's interval ``dt``:
     sample times ``t_ref, t_ref - dt, t_ref - 2 dt, ...`` back to the track's first
@@ -81,9 +121,9 @@ class Tracker:
     between the two observations around it. ``t_ref`` is the latest frame's time, or a
     later time ``t`` given to :meth:`histories` (the control cycle's): then the tracks are
     extrapolated at their last observed velocity — at most ``max_extrapolation`` seconds
-    (default ``dt``), beyond which the positions are held — so the planner predicts from
-    "now", not from the last frame. Observations arriving exactly every ``dt`` come back
-    unchanged.
+    (default ``dt``) past the latest frame, plus the time a kept track has gone unseen —
+    so the planner predicts from "now", not from the last frame. Observations arriving
+    exactly every ``dt`` come back unchanged.
 
     Assumptions: positions are in the planner's frame (metres); within a frame all
     positions are simultaneous; motion between two observations is linear.
@@ -93,7 +133,11 @@ class Tracker:
     dt : the planner's observation interval, seconds (e.g. 0.25 for the crowd suite).
     max_history : samples per history (the simulator hands planners 20).
     forget_after : seconds an id may be missing before its track is dropped.
-    max_extrapolation : seconds a track may be carried past its last observation.
+    max_extrapolation : seconds a track may be carried past the latest frame.
+    keep_s : seconds a track stays visible without being seen (at most ``forget_after``).
+    max_speed, jump_m : an id that moves farther than ``max_speed × gap + jump_m`` (m/s,
+        m) between two observations ``gap`` seconds apart is a new track (``jump_m``
+        keeps a tracker's noise from splitting a track).
     """
 
     def __init__(
@@ -102,6 +146,9 @@ class Tracker:
         max_history: int = MAX_HISTORY,
         forget_after: float = 1.0,
         max_extrapolation: float | None = None,
+        keep_s: float = 0.5,
+        max_speed: float = 4.0,
+        jump_m: float = 0.5,
     ) -> None:
         self.dt = positive(dt, "dt")
         if int(max_history) != max_history or max_history < 1:
@@ -113,10 +160,19 @@ class Tracker:
             "max_extrapolation",
             allow_zero=True,
         )
+        self.keep_s = positive(keep_s, "keep_s", allow_zero=True)
+        if self.keep_s > self.forget_after:
+            raise ValueError(f"keep_s: must be at most forget_after ({self.forget_after}), "
+                             f"got {keep_s!r}")
+        self.max_speed = positive(max_speed, "max_speed")
+        self.jump_m = positive(jump_m, "jump_m", allow_zero=True)
+        #: Counts of what :meth:`update` took, dropped and repaired (:class:`TrackerStats`).
+        self.stats = TrackerStats()
         self._times: dict[Hashable, list[float]] = {}
         self._pos: dict[Hashable, list[FloatArray]] = {}
         self._visible: list[Hashable] = []
         self._t: float | None = None
+        self._last_frame: dict[Hashable, FloatArray] = {}
         self._cache: tuple[float, list[Hashable], list[FloatArray]] | None = None
 
     @property
@@ -135,33 +191,57 @@ class Tracker:
         self._pos.clear()
         self._visible = []
         self._t = None
+        self._last_frame = {}
         self._cache = None
+        self.stats = TrackerStats()
+
+    def ages(self) -> list[float]:
+        """Seconds since each visible track (in the order of :attr:`ids`) was last seen,
+        at the latest frame: 0 for those in it."""
+        if self._t is None:
+            return []
+        return [self._t - self._times[oid][-1] for oid in self._visible]
 
     def update(
         self, t: float, observations: Mapping[Hashable, ArrayLike] | Iterable[tuple[Hashable, Any]]
     ) -> None:
-        """Add the frame seen at time ``t``: ``{id: (x, y)}`` (or ``(id, (x, y))`` pairs)."""
-        t = float(t)
-        if not np.isfinite(t):
-            raise ValueError(f"t: must be finite, got {t!r}")
-        if self._t is not None and t <= self._t:
-            raise ValueError(f"t: frames must arrive in time order, got {t} after {self._t}")
-        items = observations.items() if isinstance(observations, Mapping) else observations
-        frame: dict[Hashable, FloatArray] = {}
-        for oid, p in items:
-            q = np.asarray(p, dtype=np.float64)
-            if q.shape != (2,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"observations[{oid!r}]: expected a finite (x, y), got {p!r}")
-            if oid in frame:
-                raise ValueError(f"observations: id {oid!r} appears twice in one frame")
-            frame[oid] = q.copy()
+        """Add the frame seen at time ``t``: ``{id: (x, y)}`` (or ``(id, (x, y))`` pairs).
+        A frame or an observation a stream may send but no track can take is dropped and
+        counted in :attr:`stats` (the class docstring)."""
+        frame = self._read_frame(observations)
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise ValueError(f"t: expected a number, got {t!r}") from None
+        if not math.isfinite(t):
+            self.stats.bad_time += 1
+            return
+        if self._t is not None and t <= self._t + _TIME_SNAP * self.dt:
+            if t < self._t - _TIME_SNAP * self.dt:
+                self.stats.out_of_order += 1
+            else:
+                self.stats.repeated_time += 1
+                if frame.keys() == self._last_frame.keys() and all(
+                    np.array_equal(frame[k], self._last_frame[k]) for k in frame
+                ):
+                    self.stats.duplicate_frames += 1
+            return
+        self.stats.frames += 1
+        self.stats.observations += len(frame)
         horizon = (self.max_history + 1) * self.dt + self.forget_after
         for oid in list(self._times):
             if t - self._times[oid][-1] > self.forget_after + _TIME_SNAP * self.dt:
                 del self._times[oid], self._pos[oid]  # gone: a later sighting is a new track
+                if oid in frame:
+                    self.stats.reused_ids += 1
         for oid, q in frame.items():
             times = self._times.setdefault(oid, [])
             pos = self._pos.setdefault(oid, [])
+            if times:
+                gap = t - times[-1]
+                if float(np.hypot(*(q - pos[-1]))) > self.max_speed * gap + self.jump_m:
+                    self.stats.jumps += 1  # not the same person: a new track
+                    del times[:], pos[:]
             times.append(t)
             pos.append(q)
             # Keep what the longest history can reach, plus one observation before it.
@@ -170,9 +250,46 @@ class Tracker:
                 drop += 1
             if drop:
                 del times[:drop], pos[:drop]
-        self._visible = [oid for oid in self._times if oid in frame]
+        keep = self.keep_s + _TIME_SNAP * self.dt
+        self._visible = [oid for oid in self._times if t - self._times[oid][-1] <= keep]
+        self.stats.coasted += sum(oid not in frame for oid in self._visible)
         self._t = t
+        self._last_frame = frame
         self._cache = None
+
+    def _read_frame(
+        self, observations: Mapping[Hashable, ArrayLike] | Iterable[tuple[Hashable, Any]]
+    ) -> dict[Hashable, FloatArray]:
+        """The frame's finite positions by id (the first of a repeated id); a position
+        that is not two numbers is a ``ValueError``."""
+        try:
+            items = list(observations.items() if isinstance(observations, Mapping)
+                         else observations)  # fmt: skip
+        except TypeError:
+            raise ValueError("observations: expected {id: (x, y)} or (id, (x, y)) pairs, "
+                             f"got {type(observations).__name__}") from None
+        frame: dict[Hashable, FloatArray] = {}
+        for item in items:
+            try:
+                oid, p = item
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"observations: expected (id, (x, y)) pairs, got {item!r}"
+                ) from None
+            try:
+                q = np.asarray(p, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"observations[{oid!r}]: expected (x, y), got {p!r}") from None
+            if q.shape != (2,):
+                raise ValueError(f"observations[{oid!r}]: expected (x, y), got shape {q.shape}")
+            if not np.all(np.isfinite(q)):
+                self.stats.non_finite += 1
+                continue
+            if oid in frame:
+                self.stats.duplicate_ids += 1
+                continue
+            frame[oid] = q.copy()
+        return frame
 
     def histories(self, t: float | None = None) -> list[FloatArray]:
         """The visible obstacles' histories ``(T_i, 2)``, oldest first, ``dt`` apart,
@@ -217,7 +334,8 @@ class Tracker:
                 vel = (pos[-1] - pos[-2]) / (times[-1] - times[-2])
             else:
                 vel = np.zeros(2)
-            ahead = np.minimum(s[~inside] - last_t, self.max_extrapolation)
+            unseen = (self._t if self._t is not None else last_t) - last_t
+            ahead = np.minimum(s[~inside] - last_t, self.max_extrapolation + unseen)
             out[~inside] = pos[-1] + ahead[:, None] * vel
         return out
 
