@@ -29,6 +29,7 @@ import pandas as pd
 from probavoid.planners.base import make_planner
 from probavoid.sim.batch import simulate_batch
 from probavoid.sim.engine import EpisodeResult, simulate
+from probavoid.sim.perception import Perception, parse_perception
 from probavoid.sim.scenario import ObstacleTracks, Scenario
 from probavoid.stats import rate_interval
 
@@ -128,26 +129,32 @@ def suite_episodes(
     visible: bool = False,
     kinematics: str | None = None,
     robot: dict[str, Any] | None = None,
+    perception: str | Perception | None = None,
 ) -> list[EpisodeSpec]:
     """The episodes of a suite, in a fixed order. ``dt`` (ethucy only): seconds between
     the files' annotations, default from their frame step. ``humans``: the crowd suite's
     count (default 5). ``variant`` (dense only): ``randomised`` (default) or ``fixed``.
     ``visible`` (crowd, dense; the doorway's humans always do): the humans see the robot.
     ``kinematics``, ``robot``: the robot's motion model and limits
-    (:func:`robot_model_for`)."""
+    (:func:`robot_model_for`). ``perception``: what the robot's tracker reports
+    (:func:`probavoid.sim.perception.parse_perception`, e.g. ``"noise=0.1,dropout=0.2"``;
+    the same faults for every planner)."""
     specs = _suite_specs(suite, episodes, first_seed, pattern, data, humans, dt, variant,
                          visible)  # fmt: skip
     speed = specs[0].scenario.robot_speed if specs else 1.0
     model = robot_model_for(kinematics, robot, speed, suite)
+    seen_by = parse_perception(perception)
     replaced: dict[int, Scenario] = {}  # one new scenario per original (batches share them)
     out = []
     for sp in specs:
-        if sp.scenario.robot_model == model:
+        if sp.scenario.robot_model == model and sp.scenario.perception == seen_by:
             out.append(sp)
             continue
         sc = replaced.get(id(sp.scenario))
         if sc is None:
-            sc = replaced[id(sp.scenario)] = dataclasses.replace(sp.scenario, robot_model=model)
+            sc = replaced[id(sp.scenario)] = dataclasses.replace(
+                sp.scenario, robot_model=model, perception=seen_by
+            )
         out.append(dataclasses.replace(sp, scenario=sc))
     return out
 

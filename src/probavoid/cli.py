@@ -630,6 +630,15 @@ VisibleOpt = Annotated[
     bool, typer.Option("--visible", help="Crowd and dense suites: the humans see the robot.")
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+PerceptionOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="What the robot's tracker reports instead of the truth, e.g. "
+        "noise=0.1,dropout=0.2,latency=0.2 (names: noise m, dropout, latency s, range m, "
+        "occlusion 0/1, switch, false per frame, keep s; docs/perception.md). The same "
+        "faults for every planner; the metrics use the truth."
+    ),
+]
 
 
 def _split_planners(text: str) -> list[str]:
@@ -693,6 +702,7 @@ def bench(
     variant: VariantOpt = None,
     visible: VisibleOpt = False,
     kinematics: KinematicsOpt = None,
+    perception: PerceptionOpt = None,
     param: Annotated[
         list[str] | None, typer.Option("--param", help="Planner parameter [PLANNER.]NAME=VALUE.")
     ] = None,
@@ -736,6 +746,7 @@ def bench(
     from probavoid import bench as B
     from probavoid import results as R
     from probavoid.parallel import SuiteRequest, default_workers, run_bench_parallel
+    from probavoid.sim.perception import parse_perception
 
     store: R.ResultStore | None = None
     try:
@@ -770,9 +781,14 @@ def bench(
             raise UsageError(f"--workers: must be >= 1, got {workers}")
         if workers is not None and scheduler is not None:
             raise UsageError("--workers: the --scheduler's cluster has its own; give one of them")
+        if perception is not None:
+            try:
+                parse_perception(perception)
+            except ValueError as exc:
+                raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
         request = SuiteRequest.of(
             suite, episodes, first_seed, pattern, data, humans, dt, variant=variant,
-            visible=visible, kinematics=kinematics, robot=robot,
+            visible=visible, kinematics=kinematics, robot=robot, perception=perception,
         )  # fmt: skip
         specs = request.specs()
         n_workers = default_workers() if workers is None else workers
@@ -810,6 +826,8 @@ def bench(
         "episodes": len(specs),
         "first_seed": first_seed,
     }
+    if perception:
+        result["perception"] = perception
     if df["group"].nunique() > 1:  # patterns or scenes, each on its own
         result["groups"] = {
             str(g): {

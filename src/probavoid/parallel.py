@@ -65,6 +65,7 @@ class SuiteRequest:
     visible: bool = False
     kinematics: str | None = None
     robot: tuple[tuple[str, Any], ...] | None = None
+    perception: str | None = None
 
     @classmethod
     def of(
@@ -81,12 +82,13 @@ class SuiteRequest:
         visible: bool = False,
         kinematics: str | None = None,
         robot: Mapping[str, Any] | None = None,
+        perception: str | None = None,
     ) -> SuiteRequest:
         """The request for ``suite_episodes`` called with these arguments."""
         return cls(
             suite, episodes, first_seed, pattern,
             tuple(str(d) for d in data) if data else None, humans, dt, variant, visible,
-            kinematics, tuple(sorted(robot.items())) if robot else None,
+            kinematics, tuple(sorted(robot.items())) if robot else None, perception or None,
         )  # fmt: skip
 
     def specs(self) -> list[Any]:
@@ -104,7 +106,7 @@ def _specs_of(request: SuiteRequest) -> tuple[Any, ...]:
         suite_episodes(
             r.suite, r.episodes, r.first_seed, r.pattern, list(r.data) if r.data else None,
             r.humans, r.dt, variant=r.variant, visible=r.visible, kinematics=r.kinematics,
-            robot=dict(r.robot) if r.robot else None,
+            robot=dict(r.robot) if r.robot else None, perception=r.perception,
         )
     )  # fmt: skip
 

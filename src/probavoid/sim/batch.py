@@ -44,6 +44,7 @@ from probavoid._checks import positive_int
 from probavoid.planners.base import EpisodeInfo, Planner, make_planner
 from probavoid.robot import chord_samples_each
 from probavoid.sim.collision import swept_min_distance
+from probavoid.sim.perception import PerceptionState
 from probavoid.sim.scenario import (
     BatchTracks,
     LiveObstacles,
@@ -412,6 +413,9 @@ class BatchEpisodes:
         sensor = [s.sensor_range for s in sc]
         #: (E,) the sensor's range, metres edge to edge (inf: it sees everything).
         self.sensor_range = np.array([np.inf if r is None else r for r in sensor])
+        #: Per episode, its perception (:mod:`probavoid.sim.perception`) once it has
+        #: observed; ``None`` where it sees the truth.
+        self._perceive: list[PerceptionState | None] = [None] * E
 
         self.t = 0
         self.x = self.start.copy()
@@ -476,6 +480,7 @@ class BatchEpisodes:
         return not (
             any(w is not None for w in self._live)
             or np.isfinite(self.sensor_range).any()
+            or any(s.perception is not None for s in self.scenarios)
             or any(m is not None for m in self.static)
             or self.model is not None
         )
@@ -553,8 +558,20 @@ class BatchEpisodes:
         self, e: int, max_history: int = MAX_HISTORY
     ) -> tuple[list[FloatArray], NDArray[np.intp]]:
         """What the robot of episode ``e`` sees now (:func:`observe_histories`): within its
-        sensor's range (edge to edge) at each step, when it has one."""
+        sensor's range (edge to edge) at each step, when it has one; with a perception
+        (:attr:`Scenario.perception`), what its tracker makes of the faulty frames
+        (:class:`~probavoid.sim.perception.PerceptionState`; the indices are the ids the
+        tracks are reported under, -1 for a false detection)."""
         step = int(self.steps[e])
+        perception = self.scenarios[e].perception
+        if perception is not None:
+            state = self._perceive[e]
+            if state is None:
+                state = self._perceive[e] = PerceptionState(perception, self.seeds[e],
+                                                            self.dt, max_history)  # fmt: skip
+            return state.observe(step, self.positions[e], self.present[e], self.radius[e],
+                                 self.robot[e], float(self.robot_radius[e]),
+                                 float(self.sensor_range[e]))  # fmt: skip
         seen = None
         if np.isfinite(self.sensor_range[e]):
             lo = max(0, step + 1 - max_history)

@@ -21,6 +21,7 @@ from probavoid._checks import as_points, positive
 
 if TYPE_CHECKING:
     from probavoid.robot import RobotModel
+    from probavoid.sim.perception import Perception
     from probavoid.world import StaticMap
 
 __all__ = ["BatchTracks", "LiveObstacles", "ObstacleTracks", "RandomWalk", "Scenario"]
@@ -343,6 +344,10 @@ class Scenario:
         the planner's output is the next position.
     robot_heading : the robot's heading at the start, radians; ``None`` (default): facing
         the goal.
+    perception : what the robot's tracker reports instead of the truth
+        (:class:`probavoid.sim.perception.Perception`: noise, misses, latency, range,
+        occlusion, id switches, false detections); ``None`` (default): the true positions.
+        The metrics use the truth either way.
 
     ``obstacles`` may also have a method ``batch(seeds) -> BatchTracks``: the motion of
     many seeds at once (vectorised), episode ``e`` equal to ``obstacles(seeds[e])``; the
@@ -371,6 +376,7 @@ class Scenario:
     sensor_range: float | None = None
     robot_model: RobotModel | None = None
     robot_heading: float | None = None
+    perception: Perception | None = None
 
     def __post_init__(self) -> None:
         if (self.obstacles is None) == (self.live is None):
