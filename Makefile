@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: install demo test lint bench bench-readme results ablation clean
+.PHONY: install demo test lint bench bench-readme results ablation soak clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ bench: $(STAMP)
 ## Write docs/performance.md and the README's short table from the last `make bench`
 bench-readme: $(STAMP)
 	MPLBACKEND=Agg $(PY) benchmarks/run.py --from-json $(OUT)/bench/bench.json --readme README.md
+
+## The soak run: one simulated hour of the control loop at 50 Hz, every perception fault on
+## (prints exceptions, non-finite commands, collisions, memory growth; SOAK_ARGS=--minutes 5)
+soak: $(STAMP)
+	MPLBACKEND=Agg $(PY) benchmarks/soak.py --json $(OUT)/soak.json $(SOAK_ARGS)
 
 ## Ablation of the predictive planner (each ingredient off in turn) -> $(OUT)/ablation
 ablation: $(STAMP)
