@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: install demo test lint bench bench-readme results ablation soak clean
+.PHONY: install demo test lint bench bench-readme results ablation soak perception clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -43,6 +43,10 @@ bench-readme: $(STAMP)
 ## (prints exceptions, non-finite commands, collisions, memory growth; SOAK_ARGS=--minutes 5)
 soak: $(STAMP)
 	MPLBACKEND=Agg $(PY) benchmarks/soak.py --json $(OUT)/soak.json $(SOAK_ARGS)
+
+## Degradation curves under perception faults -> docs/perception.md, docs/figures/perception_*.png
+perception: $(STAMP)
+	MPLBACKEND=Agg $(PY) benchmarks/perception.py $(PERCEPTION_ARGS)
 
 ## Ablation of the predictive planner (each ingredient off in turn) -> $(OUT)/ablation
 ablation: $(STAMP)
