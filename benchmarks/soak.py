@@ -94,9 +94,10 @@ def soak(minutes: float, humans: int, size: float, frame_s: float, planner: str,
     seen = PerceptionState(perception, seed, frame_s, 20)
     lag = seen.lag
     crowd = Crowd(rng, humans, size, frame_s)
-    tracker = pa.Tracker(dt=PLAN_DT, keep_s=perception.keep,
+    tracker = pa.Tracker(dt=PLAN_DT, keep_s=perception.keep, noise=perception.noise,
                          max_extrapolation=perception.latency + PLAN_DT)  # fmt: skip
-    loop = pa.ControlLoopPlanner(planner, dt=PLAN_DT, speed=ROBOT_SPEED, robot_radius=ROBOT_RADIUS,
+    loop = pa.ControlLoopPlanner(planner, dt=PLAN_DT, speed=ROBOT_SPEED,
+                                 position_noise=perception.noise, robot_radius=ROBOT_RADIUS,
                                  obstacle_radius=HUMAN_RADIUS)  # fmt: skip
     x = np.zeros(2)
     v = np.zeros(2)

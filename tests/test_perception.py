@@ -157,3 +157,46 @@ def test_one_and_two_workers_give_the_same_faults() -> None:
     cols = [c for c in one.columns if c != "wall_s"]
     assert one[cols].equals(two[cols])
     assert dataclasses.replace(req.specs()[0].scenario).perception is not None
+
+
+def test_the_noise_a_tracker_adds_is_taken_out_of_the_moves() -> None:
+    from probavoid.planners.sampled import _less_noise
+
+    rng = np.random.default_rng(0)
+    sigma = 0.1
+    heading = np.cumsum(rng.normal(0, 0.5, 20000))  # a walker who turns: moves of 0.3 m
+    true_moves = 0.3 * np.stack([np.cos(heading), np.sin(heading)], axis=1)
+    seen = np.cumsum(true_moves, axis=0) + sigma * rng.standard_normal(true_moves.shape)
+    moves = np.diff(seen, axis=0)[None]
+
+    def scatter(m: np.ndarray) -> float:
+        return float(np.square(m - m.mean(1, keepdims=True)).sum(-1).mean())
+
+    truth = scatter(true_moves[None, 1:])
+    assert scatter(moves) == pytest.approx(truth + 4 * sigma**2, rel=0.03)  # 2 positions, 2 axes
+    after = _less_noise(moves, sigma)
+    assert scatter(after) == pytest.approx(truth, rel=0.03)  # the walker's own scatter
+    np.testing.assert_allclose(after.mean(1), moves.mean(1))  # the mean move is kept
+    np.testing.assert_array_equal(_less_noise(moves, 0.0), moves)  # no noise: as seen
+    assert np.all(_less_noise(moves[:, :3] * 0, 1.0) == 0)  # never beyond the mean
+
+
+def test_noise_alone_does_not_make_a_walker_an_erratic_mover() -> None:
+    rng = np.random.default_rng(3)
+    walkers = np.cumsum(np.tile([0.25, 0.0], (40, 12, 1)), axis=1)  # 1 m/s, straight
+    noisy = list(walkers + 0.1 * rng.standard_normal(walkers.shape))
+    heading = rng.uniform(0, 6.3, (40, 1)) + np.cumsum(rng.normal(0, 0.8, (40, 11)), axis=1)
+    turning = 0.375 * np.stack([np.cos(heading), np.sin(heading)], axis=-1)  # 1.5 m/s
+    erratic = list(np.concatenate([np.zeros((40, 1, 2)), np.cumsum(turning, axis=1)], axis=1))
+    p = pa.make_planner("predictive")
+    p.reset(pa.EpisodeInfo(dt=0.25, speed=1.0, position_noise=0.1))
+    told = p.erratic_movers(noisy + erratic, 0.25)
+    p.reset(pa.EpisodeInfo(dt=0.25, speed=1.0))
+    untold = p.erratic_movers(noisy + erratic, 0.25)
+    assert told[:40].sum() <= 2  # told the tracker's accuracy: noise is not motion
+    assert untold[:40].sum() >= 10  # untold, it takes much of the noise for erratic motion
+    assert not np.any(told & ~untold)  # knowing the noise only ever takes a flag away
+    p.reset(pa.EpisodeInfo(dt=0.25, speed=1.0, position_noise=0.01))
+    clear = p.erratic_movers(erratic, 0.25)
+    np.testing.assert_array_equal(clear, untold[40:])  # motion far above 1 cm: unchanged
+    assert clear.sum() >= 3

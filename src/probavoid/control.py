@@ -68,6 +68,45 @@ def clip_speed(velocity: ArrayLike, speed: float, rtol: float = 0.0) -> FloatArr
 # --- Tracker -------------------------------------------------------------------------------
 
 
+#: m/s², the standard deviation of a walking person's accelerations: the process noise of
+#: the tracker's filter (``Tracker(noise=...)``).
+PERSON_ACCELERATION = 1.0
+#: m/s, the standard deviation of a new track's unknown velocity (people walk at 1–1.5 m/s).
+NEW_TRACK_SPEED = 1.5
+
+
+class _ConstantVelocity:
+    """A constant-velocity Kalman filter of one track: state ``(x, y, vx, vy)``, position
+    measurements of standard deviation ``noise``, white accelerations of
+    :data:`PERSON_ACCELERATION` between them."""
+
+    def __init__(self, t: float, q: FloatArray, noise: float) -> None:
+        self.t = t
+        self.r = noise * noise
+        self.x = np.array([q[0], q[1], 0.0, 0.0])
+        self.p = np.diag([self.r, self.r, NEW_TRACK_SPEED**2, NEW_TRACK_SPEED**2])
+
+    def update(self, t: float, q: FloatArray) -> None:
+        dt = t - self.t
+        self.t = t
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        a2 = PERSON_ACCELERATION**2
+        qq = np.zeros((4, 4))
+        qq[0, 0] = qq[1, 1] = a2 * dt**3 / 3
+        qq[0, 2] = qq[2, 0] = qq[1, 3] = qq[3, 1] = a2 * dt**2 / 2
+        qq[2, 2] = qq[3, 3] = a2 * dt
+        x = f @ self.x
+        p = f @ self.p @ f.T + qq
+        s = p[:2, :2] + self.r * np.eye(2)
+        k = p[:, :2] @ np.linalg.inv(s)
+        self.x = x + k @ (q - x[:2])
+        self.p = p - k @ p[:2, :]
+
+    def position(self) -> FloatArray:
+        return np.array(self.x[:2])
+
+
 @dataclass
 class TrackerStats:
     """What :meth:`Tracker.update` received and what it did about it (counts).
@@ -138,6 +177,11 @@ class Tracker:
     max_speed, jump_m : an id that moves farther than ``max_speed × gap + jump_m`` (m/s,
         m) between two observations ``gap`` seconds apart is a new track (``jump_m``
         keeps a tracker's noise from splitting a track).
+    noise : m, the standard deviation of the positions' error, if known (a tracker's
+        stated accuracy). With ``noise > 0`` each track is filtered, a constant-velocity
+        Kalman filter whose process noise is a person's accelerations
+        (:data:`PERSON_ACCELERATION`), and the histories are the filtered positions;
+        ``0`` (default): the positions as they came.
     """
 
     def __init__(
@@ -149,6 +193,7 @@ class Tracker:
         keep_s: float = 0.5,
         max_speed: float = 4.0,
         jump_m: float = 0.5,
+        noise: float = 0.0,
     ) -> None:
         self.dt = positive(dt, "dt")
         if int(max_history) != max_history or max_history < 1:
@@ -166,6 +211,8 @@ class Tracker:
                              f"got {keep_s!r}")
         self.max_speed = positive(max_speed, "max_speed")
         self.jump_m = positive(jump_m, "jump_m", allow_zero=True)
+        self.noise = positive(noise, "noise", allow_zero=True)
+        self._filters: dict[Hashable, _ConstantVelocity] = {}
         #: Counts of what :meth:`update` took, dropped and repaired (:class:`TrackerStats`).
         self.stats = TrackerStats()
         self._times: dict[Hashable, list[float]] = {}
@@ -189,6 +236,7 @@ class Tracker:
         """Forget every track."""
         self._times.clear()
         self._pos.clear()
+        self._filters.clear()
         self._visible = []
         self._t = None
         self._last_frame = {}
@@ -232,6 +280,7 @@ class Tracker:
         for oid in list(self._times):
             if t - self._times[oid][-1] > self.forget_after + _TIME_SNAP * self.dt:
                 del self._times[oid], self._pos[oid]  # gone: a later sighting is a new track
+                self._filters.pop(oid, None)
                 if oid in frame:
                     self.stats.reused_ids += 1
         for oid, q in frame.items():
@@ -242,6 +291,14 @@ class Tracker:
                 if float(np.hypot(*(q - pos[-1]))) > self.max_speed * gap + self.jump_m:
                     self.stats.jumps += 1  # not the same person: a new track
                     del times[:], pos[:]
+                    self._filters.pop(oid, None)
+            if self.noise > 0:
+                kf = self._filters.get(oid)
+                if kf is None:
+                    kf = self._filters[oid] = _ConstantVelocity(t, q, self.noise)
+                else:
+                    kf.update(t, q)
+                q = kf.position()
             times.append(t)
             pos.append(q)
             # Keep what the longest history can reach, plus one observation before it.
@@ -379,6 +436,10 @@ class ControlLoopPlanner:
     robot_radius, obstacle_radius : metres, for planners that use sizes.
     robot_model : the robot's motion model (:func:`probavoid.robot.make_robot_model`), or
         ``None`` (default) for a holonomic robot commanded by velocity.
+    position_noise : metres, the people tracker's accuracy (the standard deviation of its
+        positions' error; :attr:`EpisodeInfo.position_noise`): the planners that look at
+        how people's moves scatter (``predictive``, ``sampled``) take it out. Give the same
+        to ``Tracker(noise=...)`` to filter the tracks.
     params : planner parameters when ``planner`` is a name.
     """
 
@@ -391,6 +452,7 @@ class ControlLoopPlanner:
         robot_radius: float = 0.3,
         obstacle_radius: float = 0.3,
         robot_model: RobotModel | None = None,
+        position_noise: float = 0.0,
         **params: Any,
     ) -> None:
         if robot_model is not None and not isinstance(robot_model, RobotModel):
@@ -407,6 +469,7 @@ class ControlLoopPlanner:
             robot_radius=positive(robot_radius, "robot_radius", allow_zero=True),
             obstacle_radius=positive(obstacle_radius, "obstacle_radius", allow_zero=True),
             robot_model=robot_model,
+            position_noise=positive(position_noise, "position_noise", allow_zero=True),
         )
         #: The robot's motion model (``None``: holonomic, commanded by velocity).
         self.robot_model = robot_model

@@ -54,6 +54,9 @@ class EpisodeInfo:
         (the planner's output is the next position).
     static : the walls and furniture (:class:`probavoid.world.StaticMap`), known to the
         planner (a map); ``None``: open space.
+    position_noise : metres, the standard deviation of the error of the obstacle positions
+        the planner is given (its tracker's accuracy; the perception's ``noise``): how much
+        of the obstacles' apparent wiggle is measurement, not motion. 0: exact positions.
     """
 
     dt: float = 1.0
@@ -63,6 +66,7 @@ class EpisodeInfo:
     reference: FloatArray | None = field(default=None, repr=False, compare=False)
     robot_model: RobotModel | None = None
     static: StaticMap | None = field(default=None, repr=False, compare=False)
+    position_noise: float = 0.0
 
 
 @dataclass(frozen=True)

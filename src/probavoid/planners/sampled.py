@@ -212,6 +212,20 @@ def wall_hits(walls: StaticMap, plans: FloatArray, reach: float, gamma: float) -
     return np.asarray(np.where(hit.any(axis=1), gamma ** first.astype(np.float64), 0.0))
 
 
+def _less_noise(seen: FloatArray, sigma: float) -> FloatArray:
+    """The moves seen ``(n, k, 2)`` with the scatter measurement noise of ``sigma`` metres
+    adds taken out: each move drawn towards the obstacle's mean move so that their mean
+    squared deviation loses ``4 sigma^2`` (two positions' errors per move, on two axes),
+    never below 0. ``sigma = 0``: the moves as seen."""
+    if sigma == 0:
+        return seen
+    mean = seen.mean(axis=1, keepdims=True)
+    dev = seen - mean
+    scatter = np.square(dev).sum(-1).mean(-1)
+    keep = np.sqrt(np.maximum(0.0, 1.0 - 4.0 * sigma**2 / np.maximum(scatter, 1e-300)))
+    return np.asarray(mean + dev * keep[:, None, None])
+
+
 def _polar_laws(seen: FloatArray) -> FloatArray:
     """``(n, 5)`` for the moves seen ``(n, k >= 2, 2)``: the reference heading (the mean
     direction seen) and the ranges the future speeds and headings (relative to it) are
@@ -375,7 +389,8 @@ class SampledPlanner(Planner):
                 law[idx, :2] = seen
                 law[idx, 2] = np.hypot(seen[:, 0], seen[:, 1]) / (k + 1)
             elif k >= 2:
-                law[idx] = _polar_laws(np.diff(stacked, axis=1))
+                law[idx] = _polar_laws(_less_noise(np.diff(stacked, axis=1),
+                                                   self.info.position_noise))  # fmt: skip
         from probavoid.planners import _hits
 
         u = np.zeros((n, 2, m, h))

@@ -273,6 +273,7 @@ def episode_info(scenario: Scenario, tracks: ObstacleTracks) -> EpisodeInfo:
         reference=scenario.reference,
         robot_model=scenario.robot_model,
         static=scenario.static,
+        position_noise=scenario.perception.noise if scenario.perception is not None else 0.0,
     )
 
 

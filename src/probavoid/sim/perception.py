@@ -153,7 +153,8 @@ class PerceptionState:
         self.dt = float(dt)
         self.lag = perception.latency_steps(dt)
         self.tracker = Tracker(dt=self.dt, max_history=max_history, keep_s=perception.keep,
-                               max_extrapolation=(self.lag + 1) * self.dt)  # fmt: skip
+                               max_extrapolation=(self.lag + 1) * self.dt,
+                               noise=perception.noise)  # fmt: skip
         self._label: NDArray[np.int64] | None = None  # obstacle -> id it is reported under
         self._fed = -1  # the last frame fed to the tracker
         self._cache: tuple[int, list[FloatArray], NDArray[np.intp]] | None = None
