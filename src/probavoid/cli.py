@@ -875,7 +875,12 @@ def make_planner_checked(name: str, params: dict[str, Any]) -> None:
     """Fail fast (before any file is touched) on a bad planner name or parameter."""
     from probavoid.planners import make_planner
 
-    make_planner(name, **params)
+    try:
+        make_planner(name, **params)
+    except ValueError as exc:  # name the planner too, as the command line does
+        text = str(exc)
+        raise ValueError(text if text.startswith(("planner", "unknown planner"))
+                         else f"planner {name!r}: {text}") from None  # fmt: skip
 
 
 def _write_tables(df: Any, out_dir: Path, stem: str) -> None:
