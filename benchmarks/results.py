@@ -261,7 +261,8 @@ def suites_section(paper_seeds: int, crowd_episodes: int, dense_episodes: int = 
     d = _bench(["--suite", "ethucy", "--planners", eth_planners])
     lines += ["", "#### ETH/UCY replay — `probavoid bench --suite ethucy --planners "
               f"{eth_planners}`", "",
-              "Replace-one-pedestrian on the three development scenes (robot 0.2 m, pedestrians "
+              f"Replace-one-pedestrian on the {len(d['groups'])} development scenes "
+              f"({', '.join(d['groups'])}; robot 0.2 m, pedestrians "
               f"0.1 m). Difficulty {d['difficulty']['collision_rate']:.3f}. `human` is the "
               "replaced pedestrian's own recorded path, scored the same way: the floor to "
               "judge a planner against.", ""]
