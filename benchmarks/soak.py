@@ -83,7 +83,7 @@ class Crowd:
 
 
 def soak(minutes: float, humans: int, size: float, frame_s: float, planner: str,
-         seed: int) -> dict[str, Any]:  # fmt: skip
+         seed: int, progress: bool = False) -> dict[str, Any]:  # fmt: skip
     rng = np.random.default_rng(seed)
     cycle = 1.0 / CONTROL_HZ
     cycles = int(round(minutes * 60.0 * CONTROL_HZ))
@@ -168,6 +168,11 @@ def soak(minutes: float, humans: int, size: float, frame_s: float, planner: str,
             goal = rng.uniform(-size / 2, size / 2, 2)
         if baseline is None and now >= 60.0:
             baseline = tracemalloc.get_traced_memory()[0]
+        if progress and (k + 1) % int(60 * CONTROL_HZ) == 0:  # each simulated minute
+            print(f"minute {(k + 1) // int(60 * CONTROL_HZ)}/{math.ceil(minutes)}: "
+                  f"exceptions {counts['exceptions']}, collisions {counts['collisions']}, "
+                  f"goals {counts['goals']}, plan {np.median(plan_s[-3000:]) * 1e3:.1f} ms",
+                  file=sys.stderr, flush=True)  # fmt: skip
     current = tracemalloc.get_traced_memory()[0]
     tracemalloc.stop()
     growth = (current - (baseline if baseline is not None else current)) / 1e6
@@ -197,7 +202,8 @@ def main() -> None:
     ap.add_argument("--json", type=str, default=None, help="also write the result here")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    res = soak(args.minutes, args.humans, args.size, args.frame_s, args.planner, args.seed)
+    res = soak(args.minutes, args.humans, args.size, args.frame_s, args.planner, args.seed,
+               progress=True)
     res["wall_s"] = time.perf_counter() - t0
     for key in ("exceptions", "non_finite_commands", "collisions", "goals", "travelled_m", "frames",
                 "stream_faults", "plan_ms_median", "plan_ms_p99", "memory_growth_mb", "wall_s"):
