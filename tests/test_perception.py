@@ -200,3 +200,17 @@ def test_noise_alone_does_not_make_a_walker_an_erratic_mover() -> None:
     clear = p.erratic_movers(erratic, 0.25)
     np.testing.assert_array_equal(clear, untold[40:])  # motion far above 1 cm: unchanged
     assert clear.sum() >= 3
+
+
+def test_run_takes_a_perception_too() -> None:
+    base = [sys.executable, "-m", "probavoid.cli", "run", "--pattern", "random", "--planner",
+            "predictive", "--seed", "3", "--json"]  # fmt: skip
+    import json
+
+    truth = json.loads(subprocess.run(base, capture_output=True, text=True, check=True).stdout)
+    run = subprocess.run([*base, "--perception", "noise=0.3,latency=1"], capture_output=True,
+                         text=True, check=True)  # fmt: skip
+    faulty = json.loads(run.stdout)
+    assert truth["path_length"] != faulty["path_length"]  # it planned on something else
+    bad = subprocess.run([*base, "--perception", "bad=1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--perception: unknown 'bad'" in bad.stderr

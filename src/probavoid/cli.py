@@ -187,6 +187,17 @@ def paper(
     out.print(f"figures, summary.json and results.md written to {out_dir}")
 
 
+PerceptionOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="What the robot's tracker reports instead of the truth, e.g. "
+        "noise=0.1,dropout=0.2,latency=0.2 (names: noise m, dropout, latency s, range m, "
+        "occlusion 0/1, switch, false per frame, keep s; docs/perception.md). The same "
+        "faults for every planner; the metrics use the truth."
+    ),
+]
+
+
 @app.command()
 def run(
     pattern: Annotated[
@@ -233,6 +244,7 @@ def run(
             "calibrated model (predictive): the same as --param model=FILE.",
         ),
     ] = None,
+    perception: PerceptionOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run one episode (a paper pattern or a scenario file) and report its metrics."""
@@ -267,6 +279,14 @@ def run(
                 model = make_kinematics(kinematics, robot_limits, scenario.robot_speed, "robot")
                 scenario = dataclasses.replace(scenario, robot_model=model)
         planner = "paper" if planner is None else planner
+        if perception is not None:
+            from probavoid.sim.perception import parse_perception
+
+            try:
+                seen_by = parse_perception(perception)
+            except ValueError as exc:
+                raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
+            scenario = dataclasses.replace(scenario, perception=seen_by)
         if seed < 0:
             raise UsageError(f"--seed: must be >= 0, got {seed}")
         if model_file is not None:
@@ -630,15 +650,6 @@ VisibleOpt = Annotated[
     bool, typer.Option("--visible", help="Crowd and dense suites: the humans see the robot.")
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
-PerceptionOpt = Annotated[
-    str | None,
-    typer.Option(
-        help="What the robot's tracker reports instead of the truth, e.g. "
-        "noise=0.1,dropout=0.2,latency=0.2 (names: noise m, dropout, latency s, range m, "
-        "occlusion 0/1, switch, false per frame, keep s; docs/perception.md). The same "
-        "faults for every planner; the metrics use the truth."
-    ),
-]
 
 
 def _split_planners(text: str) -> list[str]:
