@@ -291,3 +291,18 @@ def test_the_control_loop_example_drives_a_unicycle_to_the_goal(
     assert main(["--seed", "1", "--kinematics", "unicycle"]) == 0
     printed = capsys.readouterr().out
     assert "unicycle robot" in printed and "goal reached" in printed
+
+
+def test_a_planner_with_memory_is_asked_once_per_dt_at_any_loop_rate() -> None:
+    tr = pa.Tracker(dt=0.25)
+    loop = pa.ControlLoopPlanner("predictive", dt=0.25, speed=1.0)
+    assert loop.once_per_dt and not pa.ControlLoopPlanner("paper", dt=0.25, speed=1.0).once_per_dt
+    commands = []
+    for k in range(50):  # one second at 50 Hz, a person walking by
+        t = k * 0.02
+        tr.update(t, {"p": [2.0 - t, 1.0]})
+        commands.append(loop.plan([0.0, 0.0], [5.0, 0.0], tr, t))
+    assert loop.planner.steps == 4  # at 0, 0.26, 0.52, 0.78 s: once per 0.25 s of the loop's time
+    np.testing.assert_array_equal(commands[1], commands[0])  # held between
+    moved = loop.plan([0.0, 0.0], [0.0, 5.0], tr, 0.99)  # a new goal: planned at once
+    assert loop.planner.steps == 5 and not np.array_equal(moved, commands[-1])

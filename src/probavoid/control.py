@@ -426,7 +426,11 @@ class ControlLoopPlanner:
     (``(px, py, vx, vy)``; with a model, the velocity ``v`` along the heading ``theta`` —
     the robot's velocity now, where the simulator's peers see the chord of the last step,
     so on an arc the two differ slightly), else it is estimated from the positions of the
-    calls at least ``dt`` apart. Other stateful planners should be called once per ``dt``.
+    calls at least ``dt`` apart. The planners that keep other state between steps
+    (``predictive``'s watchdog and hand-off, ``sampled``'s, ``human``'s replay; any planner
+    without a compiled kernel) assume one step per ``dt``: they are asked once per ``dt``
+    of the cycle's time, and a call in between returns the command of the last one (a new
+    goal is planned for at once).
 
     Parameters
     ----------
@@ -475,9 +479,12 @@ class ControlLoopPlanner:
         self.robot_model = robot_model
         self.planner.reset(self.info)
         self._needs_velocity = self.planner.name in _ROBOT_MEMORY
+        #: Whether the planner is asked once per ``dt`` (it keeps state between steps).
+        self.once_per_dt = self.planner.kernel() is None and not self._needs_velocity
         self._anchor: tuple[float, FloatArray] | None = None
         self._last_velocity = np.zeros(2)
         self._last_v_omega = np.zeros(2)
+        self._held: tuple[float, FloatArray, FloatArray] | None = None  # time, goal, command
 
     def reset(self) -> None:
         """Start a new run (the planner forgets its memory)."""
@@ -485,6 +492,7 @@ class ControlLoopPlanner:
         self._anchor = None
         self._last_velocity = np.zeros(2)
         self._last_v_omega = np.zeros(2)
+        self._held = None
 
     def plan(
         self, robot_state: ArrayLike, goal: ArrayLike, tracker: Tracker, t: float | None = None
@@ -520,6 +528,21 @@ class ControlLoopPlanner:
             )
         x = state[:2]
         g = as_points(goal, "goal")
+        dt = self.info.dt
+        now = t if t is not None else tracker.time
+        if self.once_per_dt and self._held is not None and now is not None:
+            at, held_goal, command = self._held
+            if now < at + dt * (1 - _TIME_SNAP) and np.array_equal(held_goal, g):
+                return command.copy()  # the planner's step is not over yet
+        u = self._plan(state, x, g, tracker, t)
+        if self.once_per_dt and now is not None:
+            self._held = (float(now), g.copy(), u.copy())
+        return u
+
+    def _plan(
+        self, state: FloatArray, x: FloatArray, g: FloatArray, tracker: Tracker, t: float | None
+    ) -> FloatArray:
+        model = self.robot_model
         dt = self.info.dt
         histories = tracker.histories(t)
         if model is not None:
