@@ -293,16 +293,18 @@ def test_the_control_loop_example_drives_a_unicycle_to_the_goal(
     assert "unicycle robot" in printed and "goal reached" in printed
 
 
-def test_a_planner_with_memory_is_asked_once_per_dt_at_any_loop_rate() -> None:
+def test_a_planner_with_memory_is_asked_again_when_there_is_something_new() -> None:
     tr = pa.Tracker(dt=0.25)
     loop = pa.ControlLoopPlanner("predictive", dt=0.25, speed=1.0)
     assert loop.once_per_dt and not pa.ControlLoopPlanner("paper", dt=0.25, speed=1.0).once_per_dt
     commands = []
-    for k in range(50):  # one second at 50 Hz, a person walking by
+    for k in range(50):  # one second at 50 Hz; a frame every 0.1 s for the first half
         t = k * 0.02
-        tr.update(t, {"p": [2.0 - t, 1.0]})
+        if k % 5 == 0 and t < 0.5:
+            tr.update(t, {"p": [2.0 - t, 1.0]})
         commands.append(loop.plan([0.0, 0.0], [5.0, 0.0], tr, t))
-    assert loop.planner.steps == 4  # at 0, 0.26, 0.52, 0.78 s: once per 0.25 s of the loop's time
+    # at each of the 5 frames (0 to 0.4 s), then every 0.25 s of the loop's clock
+    assert loop.planner.steps == 5 + 2  # at 0.66 and 0.92 s
     np.testing.assert_array_equal(commands[1], commands[0])  # held between
     moved = loop.plan([0.0, 0.0], [0.0, 5.0], tr, 0.99)  # a new goal: planned at once
-    assert loop.planner.steps == 5 and not np.array_equal(moved, commands[-1])
+    assert loop.planner.steps == 8 and not np.array_equal(moved, commands[-1])

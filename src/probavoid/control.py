@@ -428,9 +428,11 @@ class ControlLoopPlanner:
     so on an arc the two differ slightly), else it is estimated from the positions of the
     calls at least ``dt`` apart. The planners that keep other state between steps
     (``predictive``'s watchdog and hand-off, ``sampled``'s, ``human``'s replay; any planner
-    without a compiled kernel) assume one step per ``dt``: they are asked once per ``dt``
-    of the cycle's time, and a call in between returns the command of the last one (a new
-    goal is planned for at once).
+    without a compiled kernel) are asked again only when there is something new: a new
+    frame in the tracker, a new goal, or ``dt`` gone since they were last asked; a call in
+    between returns their last command. (Asking them every cycle ran their step counters
+    many times too fast; asking them only once per ``dt`` reacted too late: the soak run
+    measured 120 contacts in 20 minutes that way, 25 asking at each frame.)
 
     Parameters
     ----------
@@ -484,7 +486,8 @@ class ControlLoopPlanner:
         self._anchor: tuple[float, FloatArray] | None = None
         self._last_velocity = np.zeros(2)
         self._last_v_omega = np.zeros(2)
-        self._held: tuple[float, FloatArray, FloatArray] | None = None  # time, goal, command
+        #: The last plan: its time, the tracker's frame then, the goal, the command.
+        self._held: tuple[float, float | None, FloatArray, FloatArray] | None = None
 
     def reset(self) -> None:
         """Start a new run (the planner forgets its memory)."""
@@ -531,12 +534,13 @@ class ControlLoopPlanner:
         dt = self.info.dt
         now = t if t is not None else tracker.time
         if self.once_per_dt and self._held is not None and now is not None:
-            at, held_goal, command = self._held
-            if now < at + dt * (1 - _TIME_SNAP) and np.array_equal(held_goal, g):
-                return command.copy()  # the planner's step is not over yet
+            at, frame, held_goal, command = self._held
+            if (now < at + dt * (1 - _TIME_SNAP) and frame == tracker.time
+                    and np.array_equal(held_goal, g)):  # fmt: skip
+                return command.copy()  # nothing new to see, and the step is not over
         u = self._plan(state, x, g, tracker, t)
         if self.once_per_dt and now is not None:
-            self._held = (float(now), g.copy(), u.copy())
+            self._held = (float(now), tracker.time, g.copy(), u.copy())
         return u
 
     def _plan(
