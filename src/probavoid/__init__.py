@@ -49,7 +49,8 @@ __all__ = [
 _EXPORTS = {
     name: module
     for module, names in {
-        "probavoid.control": ("ControlLoopPlanner", "Tracker", "policy"),
+        "probavoid.control": ("ControlLoopPlanner", "policy"),
+        "probavoid.tracker": ("Tracker",),
         "probavoid.field": ("PotentialField",),
         "probavoid.planners": ("EpisodeInfo", "Planner", "available_planners", "make_planner"),
         "probavoid.prediction": ("last_velocity", "movement_statistics", "predict_mean"),
@@ -80,7 +81,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from probavoid.control import ControlLoopPlanner, Tracker, policy
+    from probavoid.control import ControlLoopPlanner, policy
     from probavoid.field import PotentialField
     from probavoid.planners import EpisodeInfo, Planner, available_planners, make_planner
     from probavoid.prediction import last_velocity, movement_statistics, predict_mean
@@ -94,3 +95,4 @@ if TYPE_CHECKING:
         simulate,
         simulate_batch,
     )
+    from probavoid.tracker import Tracker

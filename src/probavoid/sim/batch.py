@@ -52,6 +52,7 @@ from probavoid.sim.scenario import (
     RandomWalk,
     Scenario,
 )
+from probavoid.tracker import MAX_HISTORY
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -73,8 +74,6 @@ FloatArray = NDArray[np.float64]
 Status = Literal["success", "collision", "timeout", "stuck"]
 STATUSES: tuple[Status, ...] = ("success", "collision", "timeout", "stuck")
 
-#: Positions of each obstacle handed to the planner per step (most recent last).
-MAX_HISTORY = 20
 #: Episodes simulated together by default (bounds the memory of the padded tracks).
 DEFAULT_CHUNK = 4096
 

@@ -2,7 +2,7 @@
 
 Between the world and every planner, on every suite, a :class:`Perception` turns the
 obstacles' true positions into the frames a real tracker sends, and a
-:class:`probavoid.control.Tracker` — the one a robot would run — turns the frames into
+:class:`probavoid.tracker.Tracker` — the one a robot would run — turns the frames into
 the planner's histories. The metrics still use the truth.
 
 Each step, one frame, measured ``latency`` seconds ago (rounded to whole steps; nothing is
@@ -38,6 +38,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from probavoid.tracker import Tracker
 
 __all__ = ["Perception", "PerceptionState", "parse_perception"]
 
@@ -146,8 +148,6 @@ class PerceptionState:
     """
 
     def __init__(self, perception: Perception, seed: int, dt: float, max_history: int) -> None:
-        from probavoid.control import Tracker
-
         self.perception = perception
         self.seed = int(seed)
         self.dt = float(dt)
