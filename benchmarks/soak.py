@@ -126,7 +126,7 @@ def soak(minutes: float, humans: int, size: float, frame_s: float, planner: str,
             m = f - lag
             if m >= 0:
                 people, robot_then = truth[m]
-                frame = seen._frame(m, people, np.ones(humans, bool), radius, robot_then,
+                frame = seen.frame(m, people, np.ones(humans, bool), radius, robot_then,
                                     ROBOT_RADIUS, math.inf)  # fmt: skip
                 t_frame = m * frame_s
                 u = rng.random()

@@ -68,15 +68,15 @@ def test_the_same_seed_gives_the_same_faults_whatever_the_robot_does() -> None:
     a, b = _state(p), _state(p)
     here, there = np.zeros((30, 2)), np.tile([3.0, -1.0], (30, 1))  # two robots' paths
     for step in range(30):
-        fa = a._frame(step, pos[step], present[step], radius, here[step], 0.3, np.inf)
-        fb = b._frame(step, pos[step], present[step], radius, there[step], 0.3, np.inf)
+        fa = a.frame(step, pos[step], present[step], radius, here[step], 0.3, np.inf)
+        fb = b.frame(step, pos[step], present[step], radius, there[step], 0.3, np.inf)
         ghosts_a = {k for k in fa if isinstance(k, str)}
         assert {k for k in fa if isinstance(k, int)} == {k for k in fb if isinstance(k, int)}
         for k in fa:
             if isinstance(k, int):
                 np.testing.assert_array_equal(fa[k], fb[k])
         assert ghosts_a == {k for k in fb if isinstance(k, str)}
-    other = _state(p, seed=8)._frame(0, pos[0], present[0], radius, here[0], 0.3, np.inf)
+    other = _state(p, seed=8).frame(0, pos[0], present[0], radius, here[0], 0.3, np.inf)
     assert not all(np.array_equal(other[k], fa.get(k)) for k in other if isinstance(k, int))
 
 
@@ -86,7 +86,7 @@ def test_noise_dropout_and_false_detections_at_their_rates() -> None:
     s = _state(Perception(noise=0.1, dropout=0.2, false=0.5, range=20.0))
     err, seen, ghosts = [], 0, 0
     for step in range(400):
-        frame = s._frame(step, pos[step], present[step], radius, np.zeros(2), 0.3, np.inf)
+        frame = s.frame(step, pos[step], present[step], radius, np.zeros(2), 0.3, np.inf)
         for k, q in frame.items():
             if isinstance(k, int):
                 err.append(q - pos[step, k])
@@ -109,7 +109,7 @@ def test_a_person_behind_a_nearer_one_is_hidden() -> None:
 
 def test_out_of_range_is_not_seen_edge_to_edge() -> None:
     pos = np.array([[4.0, 0.0], [6.0, 0.0]])
-    frame = _state(Perception(range=3.5))._frame(0, pos, np.ones(2, bool), np.full(2, 0.3),
+    frame = _state(Perception(range=3.5)).frame(0, pos, np.ones(2, bool), np.full(2, 0.3),
                                                 np.zeros(2), 0.3, np.inf)  # fmt: skip
     assert set(frame) == {0}  # 4 - 0.6 = 3.4 m edge to edge: seen; 5.4: not
 
@@ -117,7 +117,7 @@ def test_out_of_range_is_not_seen_edge_to_edge() -> None:
 def test_an_id_switch_swaps_two_near_people_for_good() -> None:
     pos = np.array([[0.0, 0.0], [0.5, 0.0], [5.0, 5.0]])
     s = _state(Perception(switch=1.0))
-    f0 = s._frame(0, pos, np.ones(3, bool), np.full(3, 0.3), np.zeros(2), 0.3, np.inf)
+    f0 = s.frame(0, pos, np.ones(3, bool), np.full(3, 0.3), np.zeros(2), 0.3, np.inf)
     np.testing.assert_array_equal(f0[1], pos[0])  # person 0 reported as 1
     np.testing.assert_array_equal(f0[0], pos[1])
     np.testing.assert_array_equal(f0[2], pos[2])

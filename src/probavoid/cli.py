@@ -198,6 +198,17 @@ PerceptionOpt = Annotated[
 ]
 
 
+def _perception_arg(text: str) -> Any:
+    """``--perception``'s value as a :class:`~probavoid.sim.perception.Perception`; a bad
+    name or value is a usage error naming it."""
+    from probavoid.sim.perception import parse_perception
+
+    try:
+        return parse_perception(text)
+    except ValueError as exc:
+        raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
+
+
 @app.command()
 def run(
     pattern: Annotated[
@@ -280,13 +291,7 @@ def run(
                 scenario = dataclasses.replace(scenario, robot_model=model)
         planner = "paper" if planner is None else planner
         if perception is not None:
-            from probavoid.sim.perception import parse_perception
-
-            try:
-                seen_by = parse_perception(perception)
-            except ValueError as exc:
-                raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
-            scenario = dataclasses.replace(scenario, perception=seen_by)
+            scenario = dataclasses.replace(scenario, perception=_perception_arg(perception))
         if seed < 0:
             raise UsageError(f"--seed: must be >= 0, got {seed}")
         if model_file is not None:
@@ -757,7 +762,6 @@ def bench(
     from probavoid import bench as B
     from probavoid import results as R
     from probavoid.parallel import SuiteRequest, default_workers, run_bench_parallel
-    from probavoid.sim.perception import parse_perception
 
     store: R.ResultStore | None = None
     try:
@@ -793,10 +797,7 @@ def bench(
         if workers is not None and scheduler is not None:
             raise UsageError("--workers: the --scheduler's cluster has its own; give one of them")
         if perception is not None:
-            try:
-                parse_perception(perception)
-            except ValueError as exc:
-                raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
+            _perception_arg(perception)  # a bad name is one line naming it, now
         request = SuiteRequest.of(
             suite, episodes, first_seed, pattern, data, humans, dt, variant=variant,
             visible=visible, kinematics=kinematics, robot=robot, perception=perception,

@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probavoid._checks import positive, positive_int, positive_list
-from probavoid.planners.base import EpisodeInfo, Planner, register_planner
+from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
 from probavoid.planners.lookahead import (
     command_inputs,
     command_rollouts,
@@ -375,14 +375,9 @@ class SampledPlanner(Planner):
         pos = np.empty((n, 2))
         kind = np.empty(n, dtype=np.int8)  # moves seen: 0, 1, or 2 and more
         law = np.zeros((n, 5))  # kind 2: ref, low/high speed, low/high heading; kind 1: move, scale
-        recent: dict[int, list[int]] = {}
-        for i, hist in enumerate(histories):
-            recent.setdefault(min(len(hist), self.window + 1), []).append(i)
-        for t_len, idx_list in recent.items():
-            idx = np.array(idx_list, dtype=np.intp)
-            stacked = np.stack([histories[i][-t_len:] for i in idx_list])
+        for idx, stacked in group_histories([h[-(self.window + 1) :] for h in histories]):
             pos[idx] = stacked[:, -1]
-            k = t_len - 1
+            k = stacked.shape[1] - 1
             kind[idx] = min(k, 2)
             if k == 1:
                 seen = stacked[:, 1] - stacked[:, 0]

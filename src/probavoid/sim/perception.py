@@ -175,7 +175,7 @@ class PerceptionState:
         if self._cache is not None and self._cache[0] == step:
             return list(self._cache[1]), self._cache[2].copy()
         for m in range(self._fed + 1, step - self.lag + 1):
-            frame = self._frame(m, positions[m], present[m], radius, robot[m], robot_radius,
+            frame = self.frame(m, positions[m], present[m], radius, robot[m], robot_radius,
                                 sensor_range)  # fmt: skip
             self.tracker.update(m * self.dt, frame)
             self._fed = m
@@ -184,7 +184,7 @@ class PerceptionState:
         self._cache = (step, hists, index)
         return list(hists), index.copy()
 
-    def _frame(
+    def frame(
         self,
         m: int,
         pos: FloatArray,
