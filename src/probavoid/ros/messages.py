@@ -311,6 +311,16 @@ DEFAULT_TOPICS = {
 }
 
 
+def ellipse_axes(cov: Any, k: float) -> tuple[float, float, float]:
+    """The ``k``-sigma ellipse of the covariance ``cov`` ``(2, 2)``: its diameters along the
+    major and the minor axis (m) and the major axis's direction (rad)."""
+    c = np.asarray(cov, dtype=np.float64).reshape(2, 2)
+    w, vecs = np.linalg.eigh(0.5 * (c + c.T))
+    w = np.clip(w, 0.0, None)
+    yaw = math.atan2(vecs[1, 1], vecs[0, 1])  # the major axis (largest eigenvalue)
+    return 2.0 * k * math.sqrt(w[1]), 2.0 * k * math.sqrt(w[0]), yaw
+
+
 def region_markers_msg(
     t: float, means: Any, covs: Any, k: float, *, frame_id: str = "odom",
     ns: str = "prediction_regions", height: float = 0.05,
@@ -341,10 +351,7 @@ def region_markers_msg(
 
     markers = [one(0, 3, _pose(0.0, 0.0), _vector3(0.0, 0.0, 0.0))]  # DELETEALL
     for i in range(len(mu)):
-        w, vecs = np.linalg.eigh(0.5 * (c[i] + c[i].T))
-        w = np.clip(w, 0.0, None)
-        yaw = math.atan2(vecs[1, 1], vecs[0, 1])  # the major axis (largest eigenvalue) is x
-        d_major, d_minor = 2.0 * k * math.sqrt(w[1]), 2.0 * k * math.sqrt(w[0])
+        d_major, d_minor, yaw = ellipse_axes(c[i], k)
         pose = _t("geometry_msgs/msg/Pose")(
             position=point(x=float(mu[i, 0]), y=float(mu[i, 1]), z=height / 2),
             orientation=_quaternion(yaw),
