@@ -209,6 +209,49 @@ def _perception_arg(text: str) -> Any:
         raise UsageError(f"--perception: {exc}".replace("perception: ", "", 1)) from None
 
 
+def _check_new_outputs(*, bag: Path | None = None, mcap: Path | None = None) -> None:
+    """Fail before the work (one line naming the option) if an output exists already."""
+    if bag is not None and bag.exists():
+        raise UsageError(f"--bag: {bag} exists already (a bag is never overwritten)")
+    if mcap is not None:
+        if mcap.exists():
+            raise UsageError(f"--mcap: {mcap} exists already (not overwritten)")
+
+
+def _write_episode_files(
+    result: Any, scenario: Any, planner: str, params: dict[str, Any], *,
+    bag: Path | None = None, mcap: Path | None = None, quiet: bool = False,
+) -> None:
+    """The episode as a rosbag2 directory and / or a Foxglove MCAP file, with the regions
+    of the planner that ran (one of the same name and parameters, told what the simulator
+    told it)."""
+    from probavoid.planners import make_planner
+    from probavoid.sim.batch import episode_info
+
+    ran = make_planner(planner, **params)
+    ran.reset(episode_info(scenario, result.tracks))
+    try:
+        if bag is not None:
+            from probavoid.ros.bag import write_episode_bag
+
+            counts = write_episode_bag(bag, result, scenario, ran)
+            if not quiet:
+                err.print(f"rosbag2 written to {bag} ({sum(counts.values())} messages)",
+                          markup=False, highlight=False, soft_wrap=True)
+        if mcap is not None:
+            from probavoid.ros.foxglove_scene import write_episode_mcap
+
+            n = write_episode_mcap(mcap, result, scenario, ran)
+            if not quiet:
+                err.print(f"Foxglove MCAP written to {mcap} ({n} scene updates)",
+                          markup=False, highlight=False, soft_wrap=True)
+    except ImportError as exc:
+        _fail(f"{'--bag' if bag is not None else '--mcap'}: needs the ros / foxglove extra "
+              f"(pip install 'probavoid[ros,foxglove]'): {exc}")
+    except (ValueError, OSError) as exc:
+        _fail(f"{'--bag' if bag is not None else '--mcap'}: {exc}")
+
+
 @app.command()
 def run(
     pattern: Annotated[
@@ -246,6 +289,20 @@ def run(
     html: Annotated[
         Path | None,
         typer.Option(help="Write a self-contained HTML page that plays the episode."),
+    ] = None,
+    bag: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the episode as a rosbag2 directory (MCAP; /odom, /tracked_persons, "
+            "/goal_pose, /cmd_vel, /prediction_regions; docs/rosbag.md). Must not exist."
+        ),
+    ] = None,
+    mcap: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the episode as a Foxglove MCAP file (robot, people, regions and "
+            "walls as scene entities). Must not exist."
+        ),
     ] = None,
     model_file: Annotated[
         Path | None,
@@ -305,6 +362,7 @@ def run(
                 raise UsageError("--model-file: --param model is given too; give one of them")
             CalibratedModel.load(model_file)  # a bad file is one line naming it, now
             params["model"] = str(model_file)
+        _check_new_outputs(bag=bag, mcap=mcap)
         result = pa.simulate(scenario, planner, seed=seed, **params)
     except ValueError as exc:
         _fail(str(exc))
@@ -342,11 +400,92 @@ def run(
                       robot_radius=scenario.robot_radius, **walls(write))
             except OSError as exc:
                 _fail(f"{option}: {exc}")
+    if bag is not None or mcap is not None:
+        _write_episode_files(result, scenario, planner, params, bag=bag, mcap=mcap)
     metrics = result.metrics()
     if as_json:
         _print_json(metrics)
     else:
         out.print(_metrics_table(f"{planner} on {scenario.name}, seed {seed}", metrics))
+
+
+@app.command()
+def replay(
+    bag: Annotated[Path, typer.Argument(help="A rosbag2 directory with people and odometry.")],
+    out_dir: Annotated[
+        Path, typer.Option("--out", help="The new rosbag2 directory (must not exist).")
+    ],
+    planner: Annotated[str, typer.Option(help="Planner name.")] = "paper",
+    param: Annotated[
+        list[str] | None, typer.Option("--param", help="Planner parameter NAME=VALUE.")
+    ] = None,
+    dt: Annotated[
+        float | None,
+        typer.Option(help="The planner's interval, s (default: the bag's episode's, else the "
+                     "median interval of its people frames)."),
+    ] = None,
+    speed: Annotated[
+        float | None,
+        typer.Option(help="The robot's speed, m/s (default: the bag's episode's; needed for "
+                     "a bag probavoid did not write)."),
+    ] = None,
+    kinematics: Annotated[
+        str | None,
+        typer.Option(help="holonomic, unicycle, diff-drive or crowdnav-unicycle (default: the "
+                     "bag's episode's, else holonomic)."),
+    ] = None,
+    goal: Annotated[
+        str | None, typer.Option(help="X,Y in the odometry frame instead of the bag's goal.")
+    ] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Feed a bag's people and odometry to a planner and write its commands to a new bag.
+
+    Each people frame goes into a tracker; at each odometry message the planner is asked
+    for a command from the recorded robot state, written to /cmd_vel (base_link) with its
+    /prediction_regions; the inputs are copied. The recorded robot does not follow these
+    commands: the new bag says what the planner would have commanded (docs/rosbag.md).
+    """
+    from probavoid.robot import ROBOT_MODELS
+    from probavoid.ros.bag import replay_bag
+
+    try:
+        params = parse_params(param)
+        for name, value in (("--dt", dt), ("--speed", speed)):
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise UsageError(f"{name}: must be finite and > 0, got {value}")
+        if kinematics is not None and kinematics not in ROBOT_MODELS:
+            raise UsageError(f"--kinematics: unknown robot model {kinematics!r} "
+                             f"(known: {', '.join(ROBOT_MODELS)})")
+        xy: tuple[float, float] | None = None
+        if goal is not None:
+            parts = goal.split(",")
+            try:
+                gx, gy = (float(v) for v in parts)
+            except ValueError:
+                raise UsageError(f"--goal: expected X,Y, got {goal!r}") from None
+            if not (math.isfinite(gx) and math.isfinite(gy)):
+                raise UsageError(f"--goal: must be finite, got {goal!r}")
+            xy = (gx, gy)
+        summary = replay_bag(bag, out_dir, planner, params, dt=dt, speed=speed,
+                             kinematics=kinematics, goal=xy)
+    except ImportError as exc:
+        _fail(f"replay: needs the ros extra (pip install 'probavoid[ros]'): {exc}")
+    except ValueError as exc:
+        _fail(str(exc))
+    result = summary.to_dict()
+    if as_json:
+        _print_json(result)
+        return
+    read = ", ".join(f"{n} {t}" for t, n in summary.messages_read.items())
+    out.print(
+        f"{planner} on {bag}: read {sum(summary.messages_read.values())} messages ({read}); "
+        f"wrote {summary.commands} commands on {summary.topics['cmd_vel']} and "
+        f"{summary.regions} region arrays to {out_dir} (dt {summary.dt:g} s, "
+        f"{summary.kinematics}; {summary.bad_messages} bad messages, "
+        f"{summary.non_finite_commands} non-finite commands)",
+        markup=False, highlight=False, soft_wrap=True,
+    )
 
 
 @app.command(name="scenario")
@@ -734,6 +873,15 @@ def bench(
         bool,
         typer.Option(help="Continue an interrupted run in --out: skip its finished episodes."),
     ] = False,
+    bag_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--bag",
+            help="Also write every episode of the listed planners as a rosbag2 directory "
+            "DIR/PLANNER/GROUP/SEED (docs/rosbag.md; each episode is run once more for it). "
+            "DIR must not exist. Nothing is written without it.",
+        ),
+    ] = None,
     model_file: Annotated[
         Path | None,
         typer.Option(
@@ -790,6 +938,8 @@ def bench(
             raise UsageError(f"--humans: must be >= 1, got {humans}")
         if resume and out_dir is None:
             raise UsageError("--resume: needs --out DIR (the run to continue)")
+        if bag_dir is not None and bag_dir.exists():
+            raise UsageError(f"--bag: {bag_dir} exists already (bags are never overwritten)")
         if dt is not None and not (math.isfinite(dt) and dt > 0):
             raise UsageError(f"--dt: must be finite and > 0, got {dt}")
         if workers is not None and workers < 1:
@@ -850,6 +1000,8 @@ def bench(
         }
     if out_dir is not None:
         _write_bench_outputs(out_dir, suite, df, specs, names)
+    if bag_dir is not None:
+        _write_bench_bags(bag_dir, specs, names, params)
     if as_json:
         _print_json(result)
         return
@@ -903,6 +1055,38 @@ def _write_tables(df: Any, out_dir: Path, stem: str) -> None:
         tmp = final.with_name(f".{final.name}.tmp")
         write(tmp, index=False)
         tmp.replace(final)
+
+
+def bench_bag_path(root: Path, planner: str, group: str, seed: int) -> Path:
+    """Where ``bench --bag ROOT`` writes an episode: ``ROOT/PLANNER/GROUP/SEED`` (a group
+    such as ``humans=5`` or a recording's file name kept to safe characters)."""
+    import re
+
+    safe = re.sub(r"[^A-Za-z0-9._=+-]", "_", str(group)) or "episodes"
+    return root / planner / safe / str(seed)
+
+
+def _write_bench_bags(
+    root: Path, specs: Any, names: list[str], params: dict[str, dict[str, Any]]
+) -> None:
+    """Every episode of ``specs`` with each planner of ``names`` as a rosbag2 directory
+    (the episode run once more, as :func:`probavoid.bench.run_episode` runs it)."""
+    from probavoid import bench as B
+
+    with _progress() as progress:
+        task = progress.add_task("rosbag2", total=len(specs) * len(names))
+        for spec in specs:
+            for n in names:
+                path = bench_bag_path(root, n, spec.group, spec.seed)
+                try:
+                    result = B.run_episode(spec, n, params.get(n, {}))
+                except ValueError as exc:
+                    _fail(str(exc))
+                _write_episode_files(result, spec.scenario, n, params.get(n, {}), bag=path,
+                                     quiet=True)
+                progress.advance(task)
+    err.print(f"{len(specs) * len(names)} rosbag2 episodes written to {root}", markup=False,
+              highlight=False, soft_wrap=True)
 
 
 def _write_bench_outputs(out_dir: Path, suite: str, df: Any, specs: Any, names: list[str]) -> None:

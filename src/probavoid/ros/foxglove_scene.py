@@ -63,9 +63,10 @@ def write_episode_mcap(
     planner: Planner | None = None,
 ) -> int:
     """Write ``result`` (an episode of ``scenario``) as the Foxglove MCAP file ``path``
-    (which must not exist); the number of scene updates written (``steps + 1``).
-    ``planner``: one of the name and parameters that ran, reset with the episode's
-    :class:`~probavoid.planners.base.EpisodeInfo`, for the regions (``None``: none)."""
+    (which must not exist; its directory is made if need be); the number of scene updates
+    written (``steps + 1``). ``planner``: one of the name and parameters that ran, reset
+    with the episode's :class:`~probavoid.planners.base.EpisodeInfo`, for the regions
+    (``None``: none)."""
     import foxglove
     from foxglove import messages as fm
     from foxglove.channels import SceneUpdateChannel
@@ -75,8 +76,7 @@ def write_episode_mcap(
     p = Path(path)
     if p.exists():
         raise ValueError(f"{p}: exists already (not overwritten)")
-    if not p.parent.is_dir():
-        raise ValueError(f"{p}: directory {p.parent} does not exist")
+    p.parent.mkdir(parents=True, exist_ok=True)
 
     def color(rgba: tuple[float, float, float, float]) -> Any:
         return fm.Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
