@@ -2,4 +2,8 @@
 
 - :mod:`probavoid.ros.messages`: ROS 2 messages (rosbags' Jazzy type store, the people
   tracker's ``spencer_tracking_msgs``) and their conversions to and from planner arrays.
+- :mod:`probavoid.ros.bag`: episodes as rosbag2 (MCAP) directories, and replaying a bag's
+  people and odometry through a planner into a new bag (docs/rosbag.md).
+- :mod:`probavoid.ros.foxglove_scene`: an episode as a Foxglove MCAP file of scene updates
+  (the ``foxglove`` extra).
 """
