@@ -1240,6 +1240,109 @@ def sweep(
     out.print(table)
 
 
+# --- probavoid ros: the node on Zenoh (rmw_zenoh's wire format) ---------------------------
+
+ros_app = typer.Typer(
+    cls=_OneLineErrors,
+    no_args_is_help=True,
+    help="A planner as a ROS 2 node over Zenoh (rmw_zenoh's wire format; no ROS install).",
+)
+
+
+def _ros_extra() -> None:
+    try:
+        import rosbags  # noqa: F401
+        import zenoh  # noqa: F401
+    except ImportError as exc:
+        _fail(f"the ros extra is not installed ({exc.name}): pip install 'probavoid[ros]'")
+
+
+@ros_app.command(name="run")
+def ros_run(
+    config: Annotated[Path, typer.Argument(help="the node's YAML configuration")],
+    stats_json: Annotated[Path | None, typer.Option(
+        "--stats-json", help="write the node's statistics here on exit")] = None,
+    seconds: Annotated[float | None, typer.Option(
+        help="stop after this many seconds (default: at SIGINT / SIGTERM)")] = None,
+) -> None:
+    """Run the node until SIGINT / SIGTERM (zero velocity on the way out)."""
+    import logging
+
+    _ros_extra()
+    from probavoid.ros.config import ConfigError, load_config
+    from probavoid.ros.node import run as run_node
+
+    try:
+        cfg = load_config(config)
+    except ConfigError as exc:
+        _fail(str(exc))
+    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
+        _fail(f"--seconds: must be a positive number, got {seconds}")
+    logging.basicConfig(level=logging.INFO, format="probavoid ros: %(message)s")
+    stats = run_node(cfg, seconds=seconds, stats_path=str(stats_json) if stats_json else None)
+    err.print(f"stopped: {stats.commands} commands, dropped {dict(stats.dropped) or 'nothing'}",
+              markup=False, highlight=False)
+
+
+@ros_app.command(name="config")
+def ros_config() -> None:
+    """Print an example configuration with every key and its default."""
+    from probavoid.ros.config import EXAMPLE_YAML
+
+    sys.stdout.write(EXAMPLE_YAML)
+
+
+@ros_app.command(name="demo")
+def ros_demo(
+    seconds: Annotated[float, typer.Option(help="the episode's time limit")] = 30.0,
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    garbage: Annotated[bool, typer.Option(
+        "--garbage", help="a third publisher puts bad samples on the people and goal topics")
+    ] = False,
+    port: Annotated[int, typer.Option(help="the Zenoh router's port on 127.0.0.1")] = 7447,
+    seed: Annotated[int, typer.Option(help="the crowd episode")] = 0,
+    humans: Annotated[int, typer.Option(help="people in the crowd")] = 5,
+    rate: Annotated[float, typer.Option(help="odometry and people rate, Hz")] = 20.0,
+    planner: Annotated[str, typer.Option(help="the node's planner")] = "predictive",
+) -> None:
+    """The node drives a simulated crowd-suite robot to its goal over Zenoh on localhost."""
+    _ros_extra()
+    from probavoid.planners import available_planners
+    from probavoid.ros.demo import run_demo
+
+    if not (math.isfinite(seconds) and 0 < seconds <= 3600):
+        _fail(f"--seconds: must be in (0, 3600], got {seconds}")
+    if not (math.isfinite(rate) and 0 < rate <= 200):
+        _fail(f"--rate: must be in (0, 200] Hz, got {rate}")
+    if not 1 <= port <= 65535:
+        _fail(f"--port: must be in 1..65535, got {port}")
+    if not 0 <= humans <= 50:
+        _fail(f"--humans: must be in 0..50, got {humans}")
+    if planner not in available_planners():
+        _fail(f"--planner: unknown planner {planner!r} "
+              f"(known: {', '.join(available_planners())})")
+    try:
+        summary = run_demo(seconds=seconds, port=port, seed=seed, humans=humans, rate=rate,
+                           garbage=garbage, planner=planner)
+    except (RuntimeError, TimeoutError) as exc:
+        _fail(str(exc))
+    if as_json:
+        _print_json(summary)
+        return
+    lat = summary["latency_ms"]
+    rows = {
+        "reached goal": summary["reached_goal"], "collided": summary["collided"],
+        "time to goal s": summary["time_to_goal_s"], "min clearance m": summary["min_clearance"],
+        "commands": summary["commands"], "latency median ms": lat["median"],
+        "latency p99 ms": lat["p99"], "late": summary["late"], "missing": summary["missing"],
+        "dropped by the node": summary["node_dropped"] or "nothing",
+    }
+    out.print(_metrics_table(f"probavoid ros demo ({summary['router']})", rows))
+
+
+app.add_typer(ros_app, name="ros")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -245,7 +245,8 @@ class SimRobot:
             time.sleep(0.1)
         raise TimeoutError("the node did not appear in the ROS graph")
 
-    def run(self) -> SimResult:
+    def run(self, on_ready: Any = None) -> SimResult:
+        """Wait for the node, call ``on_ready()`` (if given), run the episode."""
         import zenoh
 
         session = zenoh.open(wire.session_config([self.connect], ["tcp/127.0.0.1:0"]))
@@ -258,6 +259,8 @@ class SimRobot:
             self._t0 = time.perf_counter()
             sub = session.declare_subscriber(cmd_key, self._on_cmd)
             self.wait_for_node(session)
+            if on_ready is not None:
+                on_ready()
             self._loop(odom_pub, people_pub, goal_pub)
             time.sleep(0.2)  # the last answers
             sub.undeclare()
@@ -342,11 +345,13 @@ class GarbagePublisher:
         self.sent: Counter[str] = Counter()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self.started = False
 
     def start(self) -> None:
         import zenoh
 
         self._session = zenoh.open(wire.session_config([self.connect], ["tcp/127.0.0.1:0"]))
+        self.started = True
         s = self._session
         self._people = _Pub(s, "/tracked_persons", m.TRACKED_PERSONS_TYPE, "garbage")
         self._goal = _Pub(s, "/goal_pose", m.GOAL_TYPE, "garbage")
@@ -432,9 +437,12 @@ def node_process(config: dict[str, Any], workdir: str) -> tuple[subprocess.Popen
 def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: int = 5,
              rate: float = 20.0, garbage: bool = False, planner: str = "predictive",
              silence_people_after: float | None = None, loop_goals: bool = False,
-             reuse_router: bool = True, stamped: bool = False) -> dict[str, Any]:
+             reuse_router: bool = True, stamped: bool = False,
+             keep_log: bool = False) -> dict[str, Any]:
     """The demo (the module docstring): router, node process, simulated robot; returns the
-    summary (what :func:`probavoid.cli` prints with ``--json``)."""
+    summary (what :func:`probavoid.cli` prints with ``--json``; with ``keep_log`` also
+    ``"command_log"``: ``[t, v, omega]`` of every command the robot received, ``t`` in
+    seconds since its first odometry)."""
     with tempfile.TemporaryDirectory(prefix="probavoid-ros-") as work, \
             router_process(port, reuse=reuse_router) as router:
         connect = f"tcp/127.0.0.1:{port}"
@@ -445,11 +453,10 @@ def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: 
             sim = SimRobot(connect, seed=seed, humans=humans, rate=rate, seconds=seconds,
                            silence_people_after=silence_people_after, loop_goals=loop_goals,
                            cmd_stamped=stamped)
-            if junk is not None:
-                junk.start()
-            result = sim.run() if proc.poll() is None else SimResult()
+            result = sim.run(junk.start if junk is not None else None) \
+                if proc.poll() is None else SimResult()
         finally:
-            if junk is not None:
+            if junk is not None and junk.started:
                 junk.stop()
             code = _stop(proc)
         node: dict[str, Any] = {}
@@ -465,6 +472,8 @@ def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: 
             "node_dropped": node.get("dropped", {}),
             "node": node,
         })
+        if keep_log:
+            summary["command_log"] = [list(r) for r in result.log]
         return summary
 
 

@@ -137,18 +137,35 @@ class Controller:
         self._logged: set[str] = set()
 
     def warm_up(self) -> None:
-        """Plan once on made-up data (compiles a planner's kernel: the first call can take a
-        second), then forget it."""
+        """Plan on made-up crowds of 0, 1 and 3 people, then forget them: a planner's
+        compiled code is compiled, or loaded, on its first calls of each kind. The
+        predictive planner hands off to the sampled one in some situations (measured: its
+        first hand-off, on tracks not seen for 0.45 s, stalled the node 0.75 s mid-run,
+        importing the sampled futures' compiled code), so that one is warmed up too."""
         import probavoid as pa
 
-        tr = pa.Tracker(dt=self.config.planner.dt)
-        for i in range(3):
-            frame: dict[Hashable, Any] = {0: (3.0, 0.5 * i), 1: (-2.0, 1.0)}
-            tr.update(i * self.config.planner.dt, frame)
+        c = self.config
+        dt = c.planner.dt
+        loops = [self.planner]
+        if c.planner.name == "predictive":
+            loops.append(pa.ControlLoopPlanner(
+                "sampled", dt=dt, speed=c.robot.speed, robot_radius=c.robot.radius,
+                obstacle_radius=c.people.radius, robot_model=self.model,
+                position_noise=c.people.noise))
         state = np.zeros(2 if self.model is None else 3)
-        for _ in range(2):
-            self.planner.plan(state, np.array([5.0, 0.0]), tr, tr.time)
-        self.planner.reset()
+        for loop in loops:
+            for n in (0, 1, 3):
+                tr = pa.Tracker(dt=dt)
+                for i in range(4):
+                    frame: dict[Hashable, Any] = {j: (1.0 + j, 0.3 * i - j) for j in range(n)}
+                    tr.update(i * dt, frame)
+                assert tr.time is not None
+                for late in (0.0, 0.0, 0.2, 0.45):  # fresh, then a silent people tracker
+                    loop.plan(state, np.array([5.0, 0.0]), tr, tr.time + late)
+                hist = tr.histories()
+                if hist:
+                    loop.planner.planning_regions(hist, dt)
+                loop.reset()
 
     # --- input -----------------------------------------------------------------------------
 
