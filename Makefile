@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: install demo test lint bench bench-readme results ablation soak perception clean
+.PHONY: install demo test lint bench bench-readme results ablation soak perception ros-bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -55,6 +55,11 @@ ablation: $(STAMP)
 ## Regenerate the README's result sections from fresh runs
 results: $(STAMP)
 	MPLBACKEND=Agg $(PY) benchmarks/results.py
+
+## The ROS node's latency over Zenoh on localhost, 20 people at 20 Hz (about 2 minutes;
+## ROS_BENCH_ARGS="--seconds 600 --planner paper" is the 10-minute run)
+ros-bench: $(STAMP)
+	MPLBACKEND=Agg $(PY) benchmarks/ros_latency.py --json $(OUT)/ros_latency.json $(ROS_BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache

@@ -16,9 +16,10 @@ Processes (all on ``127.0.0.1``):
   without attachment on the people and goal topics.
 
 The robot's latency figure is what the robot sees: from publishing an odometry message to
-receiving the command that answers it (the first command after it; the node answers every
-odometry message with one command). A command later than one period is *late*; an
-odometry message never answered before the next one's answer is *missing*.
+receiving the command that answers it: the node answers every odometry message with one
+command, in order (one worker, reliable transport), so the k-th command answers the k-th
+odometry message. A command later than one period is *late*; an odometry message without
+an answer when the run ends (0.2 s after the last) is *missing*.
 """
 
 from __future__ import annotations
@@ -223,10 +224,7 @@ class SimRobot:
             self._cmd = np.array([v, w])
             res.commands += 1
             res.log.append((rx - self._t0, v, w))
-            if self._pending:
-                while len(self._pending) > 1:
-                    self._pending.popleft()
-                    res.missing += 1
+            if self._pending:  # the node answers each odometry message once, in order
                 lat = rx - self._pending.popleft()
                 res.latencies.append(lat)
                 res.late += lat > self.period
