@@ -69,6 +69,56 @@ class _ConstantVelocity:
         return np.array(self.x[:2])
 
 
+class _Track:
+    """One track's observations, oldest first: times ``(n,)`` and positions ``(n, 2)`` in
+    growable arrays (appending and dropping the oldest are O(1); :meth:`times` and
+    :meth:`positions` are views, so resampling copies nothing)."""
+
+    __slots__ = ("_t", "_q", "_lo", "_hi")
+
+    def __init__(self, capacity: int = 32) -> None:
+        self._t = np.empty(capacity)
+        self._q = np.empty((capacity, 2))
+        self._lo = self._hi = 0
+
+    def __len__(self) -> int:
+        return self._hi - self._lo
+
+    def append(self, t: float, q: FloatArray) -> None:
+        if self._hi == self._t.shape[0]:
+            n = self._hi - self._lo
+            cap = self._t.shape[0] if 2 * n <= self._t.shape[0] else 2 * self._t.shape[0]
+            t_new, q_new = np.empty(cap), np.empty((cap, 2))
+            t_new[:n], q_new[:n] = self._t[self._lo : self._hi], self._q[self._lo : self._hi]
+            self._t, self._q, self._lo, self._hi = t_new, q_new, 0, n
+        self._t[self._hi] = t
+        self._q[self._hi] = q
+        self._hi += 1
+
+    def clear(self) -> None:
+        self._lo = self._hi = 0
+
+    def drop_before(self, t: float, horizon: float) -> None:
+        """Drop the oldest observations while the next one is ``horizon`` or more before
+        ``t`` (keep what the longest history can reach, plus one observation before it)."""
+        while self._lo + 1 < self._hi and t - self._t[self._lo + 1] >= horizon:
+            self._lo += 1
+
+    @property
+    def last_time(self) -> float:
+        return float(self._t[self._hi - 1])
+
+    @property
+    def last_position(self) -> FloatArray:
+        return self._q[self._hi - 1]
+
+    def times(self) -> FloatArray:
+        return self._t[self._lo : self._hi]
+
+    def positions(self) -> FloatArray:
+        return self._q[self._lo : self._hi]
+
+
 @dataclass
 class TrackerStats:
     """What :meth:`Tracker.update` received and what it did about it (counts).
@@ -177,8 +227,7 @@ class Tracker:
         self._filters: dict[Hashable, _ConstantVelocity] = {}
         #: Counts of what :meth:`update` took, dropped and repaired (:class:`TrackerStats`).
         self.stats = TrackerStats()
-        self._times: dict[Hashable, list[float]] = {}
-        self._pos: dict[Hashable, list[FloatArray]] = {}
+        self._tracks: dict[Hashable, _Track] = {}
         self._visible: list[Hashable] = []
         self._t: float | None = None
         self._last_frame: dict[Hashable, FloatArray] = {}
@@ -196,8 +245,7 @@ class Tracker:
 
     def reset(self) -> None:
         """Forget every track."""
-        self._times.clear()
-        self._pos.clear()
+        self._tracks.clear()
         self._filters.clear()
         self._visible = []
         self._t = None
@@ -210,7 +258,7 @@ class Tracker:
         at the latest frame: 0 for those in it."""
         if self._t is None:
             return []
-        return [self._t - self._times[oid][-1] for oid in self._visible]
+        return [self._t - self._tracks[oid].last_time for oid in self._visible]
 
     def update(
         self, t: float, observations: Mapping[Hashable, ArrayLike] | Iterable[tuple[Hashable, Any]]
@@ -239,20 +287,21 @@ class Tracker:
         self.stats.frames += 1
         self.stats.observations += len(frame)
         horizon = (self.max_history + 1) * self.dt + self.forget_after
-        for oid in list(self._times):
-            if t - self._times[oid][-1] > self.forget_after + _TIME_SNAP * self.dt:
-                del self._times[oid], self._pos[oid]  # gone: a later sighting is a new track
+        for oid in list(self._tracks):
+            if t - self._tracks[oid].last_time > self.forget_after + _TIME_SNAP * self.dt:
+                del self._tracks[oid]  # gone: a later sighting is a new track
                 self._filters.pop(oid, None)
                 if oid in frame:
                     self.stats.reused_ids += 1
         for oid, q in frame.items():
-            times = self._times.setdefault(oid, [])
-            pos = self._pos.setdefault(oid, [])
-            if times:
-                gap = t - times[-1]
-                if float(np.hypot(*(q - pos[-1]))) > self.max_speed * gap + self.jump_m:
+            track = self._tracks.get(oid)
+            if track is None:
+                track = self._tracks[oid] = _Track()
+            elif len(track):
+                gap = t - track.last_time
+                if float(np.hypot(*(q - track.last_position))) > self.max_speed * gap + self.jump_m:
                     self.stats.jumps += 1  # not the same person: a new track
-                    del times[:], pos[:]
+                    track.clear()
                     self._filters.pop(oid, None)
             if self.noise > 0:
                 kf = self._filters.get(oid)
@@ -261,16 +310,10 @@ class Tracker:
                 else:
                     kf.update(t, q)
                 q = kf.position()
-            times.append(t)
-            pos.append(q)
-            # Keep what the longest history can reach, plus one observation before it.
-            drop = 0
-            while drop + 1 < len(times) and t - times[drop + 1] >= horizon:
-                drop += 1
-            if drop:
-                del times[:drop], pos[:drop]
+            track.append(t, q)
+            track.drop_before(t, horizon)
         keep = self.keep_s + _TIME_SNAP * self.dt
-        self._visible = [oid for oid in self._times if t - self._times[oid][-1] <= keep]
+        self._visible = [oid for oid, tr in self._tracks.items() if t - tr.last_time <= keep]
         self.stats.coasted += sum(oid not in frame for oid in self._visible)
         self._t = t
         self._last_frame = frame
@@ -331,8 +374,8 @@ class Tracker:
         return list(ids), list(hists)
 
     def _resample(self, oid: Hashable, t_ref: float) -> FloatArray:
-        times = np.array(self._times[oid])
-        pos = np.array(self._pos[oid])
+        track = self._tracks[oid]
+        times, pos = track.times(), track.positions()
         span = t_ref - times[0]
         n = min(self.max_history, int(np.floor(span / self.dt + _TIME_SNAP)) + 1)
         s = t_ref - self.dt * np.arange(n - 1, -1, -1, dtype=np.float64)
