@@ -2,7 +2,9 @@
 
 :class:`Tracker` is the same whether a robot's perception feeds it (through
 :class:`probavoid.control.ControlLoopPlanner`) or the simulator's perception model
-(:mod:`probavoid.sim.perception`). It depends on nothing but numpy, so both can use it.
+(:mod:`probavoid.sim.perception`). It imports nothing of probavoid's but its checks and
+its compiled resampling (:mod:`probavoid._resample`, numba, loaded on first use), so both
+can use it.
 """
 
 from __future__ import annotations
@@ -369,34 +371,30 @@ class Tracker:
         if self._cache is not None and self._cache[0] == t_ref:
             return list(self._cache[1]), list(self._cache[2])
         ids = list(self._visible)
-        hists = [self._resample(oid, t_ref) for oid in ids]
+        hists = self._resample_all(ids, t_ref)
         self._cache = (t_ref, ids, hists)
         return list(ids), list(hists)
 
-    def _resample(self, oid: Hashable, t_ref: float) -> FloatArray:
-        track = self._tracks[oid]
-        times, pos = track.times(), track.positions()
-        span = t_ref - times[0]
-        n = min(self.max_history, int(np.floor(span / self.dt + _TIME_SNAP)) + 1)
-        s = t_ref - self.dt * np.arange(n - 1, -1, -1, dtype=np.float64)
-        # Snap sample times onto observation times they (nearly) coincide with.
-        idx = np.searchsorted(times, s)
-        last = len(times) - 1
-        for cand in (np.clip(idx - 1, 0, last), np.clip(idx, 0, last)):
-            close = np.abs(times[cand] - s) <= _TIME_SNAP * self.dt
-            s = np.where(close, times[cand], s)
-        s = np.maximum(s, times[0])
-        out = np.empty((n, 2))
-        last_t = times[-1]
-        inside = s <= last_t
-        out[inside, 0] = np.interp(s[inside], times, pos[:, 0])
-        out[inside, 1] = np.interp(s[inside], times, pos[:, 1])
-        if np.any(~inside):
-            if len(times) >= 2 and times[-1] > times[-2]:
-                vel = (pos[-1] - pos[-2]) / (times[-1] - times[-2])
-            else:
-                vel = np.zeros(2)
-            unseen = (self._t if self._t is not None else last_t) - last_t
-            ahead = np.minimum(s[~inside] - last_t, self.max_extrapolation + unseen)
-            out[~inside] = pos[-1] + ahead[:, None] * vel
-        return out
+    def _resample_all(self, ids: list[Hashable], t_ref: float) -> list[FloatArray]:
+        """Every track of ``ids`` resampled at ``t_ref, t_ref - dt, ...`` (the class
+        docstring), in one compiled pass (:mod:`probavoid._resample`)."""
+        if not ids:
+            return []
+        from probavoid._resample import resample_tracks
+
+        tracks = [self._tracks[oid] for oid in ids]
+        times = np.concatenate([tr.times() for tr in tracks])
+        pos = np.concatenate([tr.positions() for tr in tracks])
+        sizes = np.array([len(tr) for tr in tracks], dtype=np.intp)
+        ends = np.cumsum(sizes)
+        starts = ends - sizes
+        spans = t_ref - times[starts]
+        counts = np.minimum(self.max_history,
+                            np.floor(spans / self.dt + _TIME_SNAP).astype(np.intp) + 1)
+        offsets = np.cumsum(counts) - counts
+        latest = self._t if self._t is not None else t_ref
+        out = resample_tracks(times, np.ascontiguousarray(pos[:, 0]),
+                              np.ascontiguousarray(pos[:, 1]), starts, ends, counts, offsets,
+                              float(t_ref), self.dt, self.max_extrapolation, float(latest),
+                              _TIME_SNAP)  # fmt: skip
+        return [out[o : o + c] for o, c in zip(offsets.tolist(), counts.tolist(), strict=True)]
