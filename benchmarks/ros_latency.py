@@ -9,7 +9,8 @@ period, odometry messages never answered (*missing*). Targets (issue 24): median
 p99 <= 20 ms; a 10-minute run (``--seconds 600``) with no command missing or late.
 
     python benchmarks/ros_latency.py [--seconds 60] [--planner paper,predictive]
-                                     [--humans 20] [--rate 20] [--json out/ros_latency.json]
+                                     [--kinematics unicycle,holonomic] [--humans 20]
+                                     [--rate 20] [--json out/ros_latency.json]
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--humans", type=int, default=20)
     ap.add_argument("--rate", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--kinematics", default="unicycle,holonomic", help="comma-separated")
     ap.add_argument("--json", default=None, help="write every run's summary here")
     args = ap.parse_args(argv)
 
@@ -37,14 +39,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}; {args.humans} people at {args.rate:g} Hz, "
           f"{args.seconds:g} s per planner")
-    for planner in args.planner.split(","):
+    runs = [(p, k) for k in args.kinematics.split(",") for p in args.planner.split(",")]
+    for planner, kinematics in runs:
         s = run_demo(seconds=args.seconds, port=free_port(), seed=args.seed,
                      humans=args.humans, rate=args.rate, planner=planner, loop_goals=True,
-                     reuse_router=False)
+                     reuse_router=False, kinematics=kinematics)
         s["node"].pop("tokens", None)
-        rows[planner] = s
+        rows[f"{planner} {kinematics}"] = s
         lat, node = s["latency_ms"], s["node"].get("node_latency_ms", {})
-        print(f"{planner:>12}: odom->cmd_vel median {lat['median']:.2f} ms, p99 "
+        print(f"{planner:>11} {kinematics:>9}: odom->cmd_vel median {lat['median']:.2f} ms, p99 "
               f"{lat['p99']:.2f} ms, max {lat['max']:.2f} ms (node alone: median "
               f"{node.get('median') or float('nan'):.2f}, p99 {node.get('p99') or float('nan'):.2f}"
               f"); {s['odom_sent']} odometry, {s['commands']} commands, late "

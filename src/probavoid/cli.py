@@ -1304,6 +1304,8 @@ def ros_demo(
     humans: Annotated[int, typer.Option(help="people in the crowd")] = 5,
     rate: Annotated[float, typer.Option(help="odometry and people rate, Hz")] = 20.0,
     planner: Annotated[str, typer.Option(help="the node's planner")] = "predictive",
+    kinematics: Annotated[str, typer.Option(
+        help="the robot: unicycle (v, omega) or holonomic (linear.x, linear.y)")] = "unicycle",
 ) -> None:
     """The node drives a simulated crowd-suite robot to its goal over Zenoh on localhost."""
     _ros_extra()
@@ -1321,9 +1323,11 @@ def ros_demo(
     if planner not in available_planners():
         _fail(f"--planner: unknown planner {planner!r} "
               f"(known: {', '.join(available_planners())})")
+    if kinematics not in ("unicycle", "holonomic"):
+        _fail(f"--kinematics: 'unicycle' or 'holonomic', got {kinematics!r}")
     try:
         summary = run_demo(seconds=seconds, port=port, seed=seed, humans=humans, rate=rate,
-                           garbage=garbage, planner=planner)
+                           garbage=garbage, planner=planner, kinematics=kinematics)
     except (RuntimeError, TimeoutError) as exc:
         _fail(str(exc))
     if as_json:

@@ -9,9 +9,11 @@ Processes (all on ``127.0.0.1``):
 - the node (``probavoid ros run``'s code, :func:`probavoid.ros.node.run`) in its own process;
 - this process: the simulated robot (:class:`SimRobot`) — a crowd-suite episode (SPEC §2.2,
   circle crossing, ``seed``) whose humans are published as ``TrackedPersons`` and whose
-  robot, a unicycle with the suite's limits (1 m/s, 60°/s), publishes ``/odom`` at ``rate``
-  Hz and integrates the last ``/cmd_vel`` it received over each period (the model's exact
-  arc); and, with ``garbage``, a third Zenoh session (:class:`GarbagePublisher`) that puts
+  robot, a unicycle with the suite's limits (1 m/s, 60°/s) — or, with ``kinematics=
+  "holonomic"``, the suite's own holonomic robot (1 m/s, its heading the direction it last
+  moved in; ``cmd_vel``'s ``linear.x, linear.y`` in ``base_link``) — publishes ``/odom`` at
+  ``rate`` Hz and integrates the last ``/cmd_vel`` it received over each period (the model's
+  exact path); and, with ``garbage``, a third Zenoh session (:class:`GarbagePublisher`) that puts
   undecodable bytes, NaN poses, wrong types, goals outside the workspace and samples
   without attachment on the people and goal topics.
 
@@ -177,7 +179,8 @@ class SimRobot:
     def __init__(self, connect: str, *, seed: int = 0, humans: int = 5, rate: float = 20.0,
                  seconds: float = 30.0, tolerance: float = 0.2,
                  silence_people_after: float | None = None, loop_goals: bool = False,
-                 linger: float = 1.0, cmd_stamped: bool = False) -> None:
+                 linger: float = 1.0, cmd_stamped: bool = False,
+                 kinematics: str = "unicycle") -> None:
         from probavoid.bench import robot_model_for
         from probavoid.scenarios.crowd import CROWD_DT, ROBOT_GOAL, ROBOT_START, crowd_tracks
 
@@ -192,12 +195,20 @@ class SimRobot:
         self.cmd_type = m.TWIST_STAMPED_TYPE if cmd_stamped else m.TWIST_TYPE
         self.crowd_dt = CROWD_DT
         self.crowd = crowd_tracks(seed, humans, int(math.ceil(seconds / CROWD_DT)) + 2)
-        self.model = robot_model_for("unicycle", None, 1.0, "crowd")
+        if kinematics not in ("unicycle", "holonomic"):
+            raise ValueError(f"kinematics: 'unicycle' or 'holonomic', got {kinematics!r}")
+        self.kinematics = kinematics
+        if kinematics == "holonomic":  # the suite's robot: no model, so the paper's own
+            from probavoid.robot import make_robot_model
+
+            self.model = make_robot_model("holonomic", v_max=1.0)
+        else:
+            self.model = robot_model_for(kinematics, None, 1.0, "crowd")
         self.start = np.array(ROBOT_START, dtype=float)
         self.goal = np.array(ROBOT_GOAL, dtype=float)
         self.robot_radius = 0.3
         self.result = SimResult()
-        self._cmd = np.zeros(2)
+        self._cmd = np.zeros(3)  # v (or vx in base_link), vy in base_link, omega
         self._lock = threading.Lock()
         self._pending: deque[float] = deque()
 
@@ -214,14 +225,14 @@ class SimRobot:
         try:
             att = sample.attachment
             wire.Attachment.decode(None if att is None else att.to_bytes())
-            v, _, w = m.read_twist(m.decode(sample.payload.to_bytes(), self.cmd_type),
-                                   self.cmd_type)
+            v, vy, w = m.read_twist(m.decode(sample.payload.to_bytes(), self.cmd_type),
+                                    self.cmd_type)
         except (wire.BadAttachment, m.BadMessage) as exc:
             with self._lock:
                 res.bad_commands[type(exc).__name__] += 1
             return
         with self._lock:
-            self._cmd = np.array([v, w])
+            self._cmd = np.array([v, vy, w])
             res.commands += 1
             res.log.append((rx - self._t0, v, w))
             if self._pending:  # the node answers each odometry message once, in order
@@ -293,7 +304,12 @@ class SimRobot:
                 time.sleep(delay)
             if k > 0:
                 with self._lock:
-                    u = self._cmd.copy()
+                    v, vy, w = self._cmd
+                if self.kinematics == "holonomic":  # base_link -> odom, at the heading
+                    c, sn = math.cos(state[2]), math.sin(state[2])
+                    u = np.array([c * v - sn * vy, sn * v + c * vy])
+                else:
+                    u = np.array([v, w])
                 state = np.asarray(model.step(state, u, self.period), dtype=float)
             humans = self.humans_at(t)
             d = np.linalg.norm(humans - state[:2], axis=1) - self.robot_radius - radius
@@ -405,9 +421,11 @@ class GarbagePublisher:
 
 
 def demo_config(port: int, *, planner: str = "predictive", people_timeout: float = 0.5,
-                stamped: bool = False, regions: bool = True) -> dict[str, Any]:
+                stamped: bool = False, regions: bool = True,
+                kinematics: str = "unicycle") -> dict[str, Any]:
     """The node's configuration for the demo (as YAML data): the simulated robot's topics,
-    a unicycle with the crowd suite's limits, a 10 m workspace."""
+    its model (a unicycle with the crowd suite's limits, or the suite's holonomic robot),
+    a 10 m workspace."""
     return {
         "zenoh": {"connect": [f"tcp/127.0.0.1:{port}"]},
         "topics": {"cmd_vel_stamped": stamped, "regions": "/prediction_regions" if regions
@@ -415,7 +433,7 @@ def demo_config(port: int, *, planner: str = "predictive", people_timeout: float
         "timeouts": {"people": people_timeout},
         "goal": {"tolerance": 0.2, "workspace": {"x": [-10, 10], "y": [-10, 10]}},
         "planner": {"name": planner, "dt": 0.25},
-        "robot": {"kinematics": "unicycle", "speed": 1.0, "radius": 0.3},
+        "robot": {"kinematics": kinematics, "speed": 1.0, "radius": 0.3},
     }
 
 
@@ -436,7 +454,7 @@ def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: 
              rate: float = 20.0, garbage: bool = False, planner: str = "predictive",
              silence_people_after: float | None = None, loop_goals: bool = False,
              reuse_router: bool = True, stamped: bool = False,
-             keep_log: bool = False) -> dict[str, Any]:
+             keep_log: bool = False, kinematics: str = "unicycle") -> dict[str, Any]:
     """The demo (the module docstring): router, node process, simulated robot; returns the
     summary (what :func:`probavoid.cli` prints with ``--json``; with ``keep_log`` also
     ``"command_log"``: ``[t, v, omega]`` of every command the robot received, ``t`` in
@@ -444,13 +462,14 @@ def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: 
     with tempfile.TemporaryDirectory(prefix="probavoid-ros-") as work, \
             router_process(port, reuse=reuse_router) as router:
         connect = f"tcp/127.0.0.1:{port}"
-        proc, stats_path = node_process(demo_config(port, planner=planner, stamped=stamped),
+        proc, stats_path = node_process(demo_config(port, planner=planner, stamped=stamped,
+                                                    kinematics=kinematics),
                                         work)
         junk = GarbagePublisher(connect) if garbage else None
         try:
             sim = SimRobot(connect, seed=seed, humans=humans, rate=rate, seconds=seconds,
                            silence_people_after=silence_people_after, loop_goals=loop_goals,
-                           cmd_stamped=stamped)
+                           cmd_stamped=stamped, kinematics=kinematics)
             result = sim.run(junk.start if junk is not None else None) \
                 if proc.poll() is None else SimResult()
         finally:
@@ -464,7 +483,8 @@ def run_demo(*, seconds: float = 30.0, port: int = 7447, seed: int = 0, humans: 
         summary = result.summary(sim.period)
         summary.update({
             "seconds": seconds, "seed": seed, "humans": humans, "rate_hz": rate,
-            "planner": planner, "router": f"{router} tcp/127.0.0.1:{port}",
+            "planner": planner, "kinematics": kinematics,
+            "router": f"{router} tcp/127.0.0.1:{port}",
             "node_exit_code": code,
             "garbage_sent": dict(junk.sent) if junk is not None else {},
             "node_dropped": node.get("dropped", {}),
