@@ -79,6 +79,11 @@ def test_the_first_step_clearance_equals_its_broadcast_formula(seed, n, p) -> No
     path = rng.normal(size=(p, 9, 2))
     np.testing.assert_array_equal(path_disc_clearance(path, pos, disc_c, disc_r),
                                   _broadcast_path(path, pos, disc_c, disc_r))
+    # a robot's first steps: every path from one point, most obstacles far (the skip acts)
+    path = x + np.cumsum(rng.normal(size=(p, 9, 2)) * 0.05, axis=1)
+    path[:, 0] = x
+    np.testing.assert_array_equal(path_disc_clearance(path, pos, disc_c, disc_r),
+                                  _broadcast_path(path, pos, disc_c, disc_r))
 
 
 def _one_obstacle_after_another(planner: SampledPlanner, histories, dt):

@@ -217,12 +217,30 @@ def first_step_clearance(
 def path_disc_clearance(
     path: FloatArray, pos: FloatArray, disc_c: FloatArray, disc_r: FloatArray
 ) -> FloatArray:
-    """:func:`probavoid.planners.sampled.path_disc_clearance`, compiled."""
+    """:func:`probavoid.planners.sampled.path_disc_clearance`, compiled. Obstacles are
+    visited nearest first, as in :func:`first_step_clearance`: an obstacle whose lower bound
+    (its distance from the first position less its disc's reach and the farthest any path
+    gets from there) is no less than the least clearance found cannot lower it."""
     n_plans, s1, _ = path.shape
+    n_obs = pos.shape[0]
     out = np.full(n_plans, np.inf)
+    if n_plans == 0:
+        return out
+    x0, y0 = path[0, 0, 0], path[0, 0, 1]
+    longest = 0.0
+    for p in range(n_plans):
+        for k in range(s1):
+            longest = max(longest, np.hypot(path[p, k, 0] - x0, path[p, k, 1] - y0))
+    bound = np.empty(n_obs)
+    for n in range(n_obs):
+        reach = np.hypot(disc_c[n, 0], disc_c[n, 1]) + disc_r[n] + longest
+        bound[n] = np.hypot(pos[n, 0] - x0, pos[n, 1] - y0) - reach * (1.0 + 1e-9) - 1e-9
+    near = np.argsort(bound)
     for p in range(n_plans):
         best = np.inf
-        for n in range(pos.shape[0]):
+        for n in near:
+            if bound[n] >= best:
+                break
             for k in range(s1):
                 tau = k / (s1 - 1)
                 qx = pos[n, 0] + tau * disc_c[n, 0] - path[p, k, 0]

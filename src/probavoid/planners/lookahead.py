@@ -117,16 +117,20 @@ def command_rollouts(
     s = np.array(np.broadcast_to(state, (c, state.shape[-1])))
     out[:, 0] = s
     target = np.broadcast_to(goal, (c, 2))
+    # Checked once here; inside the loop the model's own hooks (what track and advance call
+    # after checking), on states the model itself made: finite for finite inputs.
+    s, first, h = model._inputs(s, first, dt)
+    model._inputs(s, target, h, name="goal")
     for k in range(steps):
         held = k < hold
         if np.all(held):
             u = first
         elif not np.any(held):
-            u = model.track(s, target, dt)
+            u = model._track(s, target, h)
         else:
             u = first.copy()
-            u[~held] = model.track(s[~held], target[~held], dt)
-        s = model.advance(s, u, dt)
+            u[~held] = model._track(s[~held], target[~held], h)
+        s = model._step(s, model._clip(s, u, h), h)
         out[:, k + 1] = s
     return out
 

@@ -74,7 +74,11 @@ def arc_displacement(
 
 
 def _stack(*columns: ArrayLike) -> FloatArray:
-    return np.stack(np.broadcast_arrays(*columns), axis=-1).astype(np.float64, copy=False)
+    cols = [np.asarray(c) for c in columns]
+    out = np.empty(np.broadcast_shapes(*(c.shape for c in cols)) + (len(cols),))
+    for i, c in enumerate(cols):
+        out[..., i] = c
+    return out
 
 
 def arc_step(state: FloatArray, command: FloatArray, dt: float) -> FloatArray:

@@ -109,8 +109,11 @@ def _check_broadcast(state: FloatArray, other: FloatArray, name: str, tail: int)
 
 def _pair(a: ArrayLike, b: ArrayLike, batch: tuple[int, ...] = ()) -> FloatArray:
     """``(..., 2)`` from two arrays that broadcast against each other and ``batch``."""
-    a, b = np.broadcast_arrays(a, b, np.empty(batch))[:2]
-    return np.stack([a, b], axis=-1).astype(np.float64, copy=False)
+    a, b = np.asarray(a), np.asarray(b)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape, batch) + (2,))
+    out[..., 0] = a
+    out[..., 1] = b
+    return out
 
 
 def _optional_positive(obj: object, name: str) -> None:
