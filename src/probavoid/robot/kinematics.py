@@ -75,7 +75,9 @@ def arc_displacement(
 
 def _stack(*columns: ArrayLike) -> FloatArray:
     cols = [np.asarray(c) for c in columns]
-    out = np.empty(np.broadcast_shapes(*(c.shape for c in cols)) + (len(cols),))
+    shapes = {c.shape for c in cols}
+    shape = shapes.pop() if len(shapes) == 1 else np.broadcast_shapes(*(c.shape for c in cols))
+    out = np.empty(shape + (len(cols),))
     for i, c in enumerate(cols):
         out[..., i] = c
     return out

@@ -107,10 +107,18 @@ def _check_broadcast(state: FloatArray, other: FloatArray, name: str, tail: int)
         ) from None
 
 
+def _batch(s: FloatArray, u: FloatArray) -> tuple[int, ...]:
+    """The broadcast batch shape of a state ``(..., 5)`` and a command ``(..., 2)``."""
+    a, b = s.shape[:-1], u.shape[:-1]
+    return a if a == b else np.broadcast_shapes(a, b)
+
+
 def _pair(a: ArrayLike, b: ArrayLike, batch: tuple[int, ...] = ()) -> FloatArray:
     """``(..., 2)`` from two arrays that broadcast against each other and ``batch``."""
     a, b = np.asarray(a), np.asarray(b)
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape, batch) + (2,))
+    shape = a.shape if a.shape == b.shape and (not batch or batch == a.shape) else \
+        np.broadcast_shapes(a.shape, b.shape, batch)
+    out = np.empty(shape + (2,))
     out[..., 0] = a
     out[..., 1] = b
     return out
@@ -373,7 +381,7 @@ class Holonomic(RobotModel):
         return self.v_max
 
     def _clip(self, s: FloatArray, u: FloatArray, dt: float) -> FloatArray:
-        u = np.broadcast_to(u, np.broadcast_shapes(s.shape[:-1], u.shape[:-1]) + (2,))
+        u = np.broadcast_to(u, _batch(s, u) + (2,))
         speed = np.hypot(u[..., 0], u[..., 1])
         fast = speed > self.v_max * (1.0 + _COUPLED_RTOL)
         scale = self.v_max / np.where(fast, speed, 1.0)
@@ -381,7 +389,7 @@ class Holonomic(RobotModel):
 
     def _admissible(self, s: FloatArray, u: FloatArray, dt: float, rtol: float) -> BoolArray:
         ok = np.hypot(u[..., 0], u[..., 1]) <= self.v_max * (1.0 + rtol)
-        return np.broadcast_to(ok, np.broadcast_shapes(s.shape[:-1], u.shape[:-1]))
+        return np.broadcast_to(ok, _batch(s, u))
 
     def _step(self, s: FloatArray, u: FloatArray, dt: float) -> FloatArray:
         return kin.straight_step(s, u, dt)
@@ -414,7 +422,7 @@ class Holonomic(RobotModel):
 
 
 def _broadcast_su(s: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
-    batch = np.broadcast_shapes(s.shape[:-1], u.shape[:-1])
+    batch = _batch(s, u)
     return np.broadcast_to(s, batch + (STATE_SIZE,)), np.broadcast_to(u, batch + (2,))
 
 
@@ -509,7 +517,7 @@ class Unicycle(_ArcModel):
             w = np.clip(w, s[..., 4] - dw, s[..., 4] + dw)
         v = np.clip(v, self.v_min, self.v_max)
         w = np.clip(w, -self.w_max, self.w_max)
-        return _pair(v, w, np.broadcast_shapes(s.shape[:-1], u.shape[:-1]))
+        return _pair(v, w, _batch(s, u))
 
     def _admissible(self, s: FloatArray, u: FloatArray, dt: float, rtol: float) -> BoolArray:
         v, w = u[..., 0], u[..., 1]
@@ -735,7 +743,7 @@ class CrowdNavUnicycle(RobotModel):
     def _clip(self, s: FloatArray, u: FloatArray, dt: float) -> FloatArray:
         v = np.clip(u[..., 0], 0.0, self.v_max)
         r = np.clip(u[..., 1], -self.rotation_max, self.rotation_max)
-        return _pair(v, r, np.broadcast_shapes(s.shape[:-1], u.shape[:-1]))
+        return _pair(v, r, _batch(s, u))
 
     def _admissible(self, s: FloatArray, u: FloatArray, dt: float, rtol: float) -> BoolArray:
         v, r = u[..., 0], u[..., 1]
