@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from probavoid._checks import as_float_array, as_points, positive
 from probavoid.planners.base import Histories, _as_history_list
-from probavoid.robot import STATE_SIZE, chord_samples
+from probavoid.robot import STATE_SIZE, Unicycle, chord_samples
 
 if TYPE_CHECKING:
     from probavoid.robot import RobotModel
@@ -121,6 +121,8 @@ def command_rollouts(
     # after checking), on states the model itself made: finite for finite inputs.
     s, first, h = model._inputs(s, first, dt)
     model._inputs(s, target, h, name="goal")
+    if type(model) is Unicycle:
+        return _unicycle_rollouts(model, s, first, hold, target, steps, h, out)
     for k in range(steps):
         held = k < hold
         if np.all(held):
@@ -131,6 +133,30 @@ def command_rollouts(
             u = first.copy()
             u[~held] = model._track(s[~held], target[~held], h)
         s = model._step(s, model._clip(s, u, h), h)
+        out[:, k + 1] = s
+    return out
+
+
+def _unicycle_rollouts(
+    model: Unicycle, s: FloatArray, first: FloatArray, hold: FloatArray, target: FloatArray,
+    steps: int, dt: float, out: FloatArray,
+) -> FloatArray:  # fmt: skip
+    """:func:`command_rollouts` for a unicycle: each step compiled
+    (:func:`probavoid.robot._arc_jit.unicycle_step`), the bearing's ``arctan2`` numpy's."""
+    from probavoid.robot._arc_jit import unicycle_step
+
+    nan = float("nan")
+    limits = np.array([model.v_min, model.v_max, model.w_max,
+                       nan if model.a_max is None else model.a_max,
+                       nan if model.alpha_max is None else model.alpha_max])  # fmt: skip
+    first = np.ascontiguousarray(first, dtype=np.float64)
+    goal = np.ascontiguousarray(target[0], dtype=np.float64)
+    hold = np.broadcast_to(np.asarray(hold, dtype=np.float64), (s.shape[0],))
+    s = np.ascontiguousarray(s)
+    for k in range(steps):
+        held = np.ascontiguousarray(k < hold)
+        phi = np.arctan2(goal[1] - s[:, 1], goal[0] - s[:, 0])
+        s = unicycle_step(s, first, held, phi, goal, dt, limits)
         out[:, k + 1] = s
     return out
 

@@ -1,0 +1,85 @@
+"""The unicycle's rollout step, compiled (numba; loaded on the first rollout of a
+:class:`~probavoid.robot.models.Unicycle`).
+
+One step of :func:`probavoid.planners.lookahead.command_rollouts` — the tracking law
+(:mod:`probavoid.robot.tracking`), ``Unicycle._clip`` twice (the law's own clip, then
+``advance``'s) and the exact arc (:func:`probavoid.robot.kinematics.arc_step`) — in scalar
+loops with the same operations in the same order. The bearing's ``arctan2`` stays numpy's
+(the caller computes it): numba's differs from it in the last bit for some inputs, and
+everything else here agrees with numpy bit for bit, so the rollouts do too (the suites'
+``bench --json`` is unchanged).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * np.pi
+
+
+@njit(cache=True, inline="always")
+def _wrap(a: float) -> float:
+    w = np.pi - np.mod(np.pi - a, _TWO_PI)
+    return w + _TWO_PI if w <= -np.pi else w
+
+
+@njit(cache=True, inline="always")
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip`` of a finite float: numpy's ``max`` then ``min`` (``a > b ? a : b``, then
+    ``a < b ? a : b``, so that the sign of a zero comes out as numpy's)."""
+    m = x if x > lo else lo
+    return m if m < hi else hi
+
+
+@njit(cache=True)
+def unicycle_step(
+    s: FloatArray, first: FloatArray, held: NDArray[np.bool_], phi: FloatArray,
+    target: FloatArray, dt: float, limits: FloatArray,
+) -> FloatArray:  # fmt: skip
+    """The states ``(C, 5)`` one step after ``s (C, 5)``: rows ``held`` apply ``first``,
+    the others the tracking law towards ``target (2,)`` with ``phi = arctan2(dy, dx)``
+    (numpy's, ``(C,)``). ``limits``: ``v_min, v_max, w_max, a_max, alpha_max`` (``nan``:
+    no limit)."""
+    v_min, v_max, w_max, a_max, alpha_max = limits[0], limits[1], limits[2], limits[3], \
+        limits[4]
+    out = np.empty_like(s)
+    for i in range(s.shape[0]):
+        x, y, theta, v0, w0 = s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4]
+        if held[i]:
+            v, w = first[i, 0], first[i, 1]
+        else:
+            dx = target[0] - x
+            dy = target[1] - y
+            d = np.hypot(dx, dy)
+            p = phi[i] if d > 0 else theta
+            e = _wrap(p - theta)
+            ce = np.cos(e)
+            c = ce if ce >= 0.0 else 0.0  # np.maximum(cos e, 0)
+            v = (d * c) / dt if c > 0 else 0.0
+            w = e / dt
+            v = _clip(v, -1e100, 1e100)
+            w = _clip(w, -1e100, 1e100)
+        for _ in range(1 if held[i] else 2):  # the law's clip, then advance's
+            if not math.isnan(a_max):
+                dv = a_max * dt
+                v = _clip(v, v0 - dv, v0 + dv)
+            if not math.isnan(alpha_max):
+                dw = alpha_max * dt
+                w = _clip(w, w0 - dw, w0 + dw)
+            v = _clip(v, v_min, v_max)
+            w = _clip(w, -w_max, w_max)
+        half = 0.5 * w * dt
+        sc = np.sin(half) / half if half != 0 else 1.0
+        chord = v * dt * sc
+        heading = theta + half
+        out[i, 0] = x + chord * np.cos(heading)
+        out[i, 1] = y + chord * np.sin(heading)
+        out[i, 2] = _wrap(theta + w * dt)
+        out[i, 3] = v
+        out[i, 4] = w
+    return out
