@@ -100,3 +100,63 @@ def test_region_markers_are_the_k_sigma_ellipses():
     assert math.isclose(mk.scale.x, 0.8) and math.isclose(mk.scale.y, 0.4)
     yaw = m.yaw_of(mk.pose.orientation)
     assert math.isclose(abs(math.cos(yaw - math.pi / 4)), 1.0, abs_tol=1e-9)
+
+
+def _people_outcome(fn, data, typename):
+    try:
+        p = fn(data, typename)
+    except m.BadMessage as exc:
+        return ("bad", exc.kind)
+    return (p.t, p.frame_id, p.ids, p.positions.tolist())
+
+
+def _by_rosbags(data, typename):
+    return m.read_people(m.decode(data, typename), typename)
+
+
+_coord = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    typename=st.sampled_from(m.PEOPLE_TYPES),
+    frame=st.text(max_size=12),
+    t=st.floats(0, 2e9),
+    ids=st.lists(st.integers(0, 2**64 - 1), max_size=25),
+    coords=st.lists(st.tuples(_coord, _coord), min_size=25, max_size=25),
+    cut=st.integers(-40, 40),
+    flip=st.tuples(st.integers(0, 10**6), st.integers(0, 255)),
+)
+def test_people_read_in_place_agree_with_rosbags(typename, frame, t, ids, coords, cut, flip):
+    # Valid frames of any size and frame id, then the same bytes cut short, lengthened or
+    # with one byte changed: the in-place reader and rosbags give the same frame or the same
+    # kind of BadMessage.
+    pos = coords[: len(ids)]
+    if typename == m.TRACKED_PERSONS_TYPE:
+        msg = m.tracked_persons_msg(t, ids, np.array(pos).reshape(-1, 2), frame_id=frame)
+    else:
+        msg = m.pose_array_msg(t, np.array(pos).reshape(-1, 2), frame_id=frame)
+    data = m.encode(msg, typename)
+    variants = [data, data[:cut] if cut < 0 else data + bytes(cut)]
+    changed = bytearray(data)
+    changed[flip[0] % len(data)] = flip[1]
+    variants.append(bytes(changed))
+    for raw in variants:
+        assert _people_outcome(m.decode_people, raw, typename) == \
+            _people_outcome(_by_rosbags, raw, typename)
+
+
+def test_people_read_in_place_handles_the_common_frame_without_rosbags(monkeypatch):
+    raw = m.encode(m.tracked_persons_msg(3.5, [4, 9], [[1.0, 2.0], [3.0, -4.0]]),
+                   m.TRACKED_PERSONS_TYPE)
+
+    def no_rosbags(*args):
+        raise AssertionError("fell back to rosbags")
+
+    monkeypatch.setattr(m, "decode", no_rosbags)
+    p = m.decode_people(raw, m.TRACKED_PERSONS_TYPE)
+    assert (p.t, p.frame_id, p.ids, p.positions.tolist()) == \
+        (3.5, "odom", [4, 9], [[1.0, 2.0], [3.0, -4.0]])
+    with pytest.raises(m.BadMessage) as exc:
+        m.decode_people(raw, m.POSE_ARRAY_TYPE.replace("Pose", "Posse"))
+    assert exc.value.kind == "type"

@@ -15,6 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """``value`` as a float array; anything that is not numbers (``None``, text, ragged
     lists, complex) is a ``ValueError`` naming ``name``."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+        return np.asarray(value, dtype=np.float64)  # real numbers already: nothing to catch
     if value is None:
         raise ValueError(f"{name}: expected an array of numbers, got None")
     try:
@@ -30,7 +32,7 @@ def as_points(value: ArrayLike, name: str) -> NDArray[np.float64]:
     arr = as_float_array(value, name)
     if arr.ndim < 1 or arr.shape[-1] != 2:
         raise ValueError(f"{name}: expected shape (..., 2), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}: contains NaN or infinite values")
     return arr
 
@@ -48,7 +50,7 @@ def as_cov(value: ArrayLike, name: str = "cov") -> NDArray[np.float64]:
     arr = as_float_array(value, name)
     if arr.ndim < 2 or arr.shape[-2:] != (2, 2):
         raise ValueError(f"{name}: expected shape (..., 2, 2), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}: contains NaN or infinite values")
     a, b, b2, c = arr[..., 0, 0], arr[..., 0, 1], arr[..., 1, 0], arr[..., 1, 1]
     scale = np.maximum(np.abs(a) + np.abs(c), 1e-300)

@@ -186,7 +186,7 @@ class ControlLoopPlanner:
             what = "" if model is None else f" for a {model.name} robot"
             raise ValueError(f"robot_state: expected shape {shapes[0]} or {shapes[1]}{what}, "
                              f"got {state.shape}")
-        if not np.all(np.isfinite(state)):
+        if not np.isfinite(state).all():
             raise ValueError("robot_state: contains NaN or infinite values")
         if abs(tracker.dt - self.info.dt) > _TIME_SNAP * self.info.dt:
             raise ValueError(

@@ -248,13 +248,13 @@ def plan_histories(
             spec.positions, reach, out,
         )
         return _BAD[status] if status else out
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         return "x"
-    if not np.all(np.isfinite(goal)):
+    if not np.isfinite(goal).all():
         return "goal"
     T = hist.shape[1]
     valid = np.arange(T) >= T - lengths[:, None]
-    if not np.all(np.isfinite(hist[valid])):
+    if not np.isfinite(hist[valid]).all():
         return "histories"
     H_used = min(spec.positions, T)
     window = hist[None, :, T - H_used :] if H_used else hist[None, :, :0]

@@ -112,7 +112,7 @@ def masked_movement_statistics(
     v = np.asarray(valid, dtype=bool)
     if v.shape != h.shape[:-1]:
         raise ValueError(f"valid: expected shape {h.shape[:-1]}, got {v.shape}")
-    if not np.all(np.isfinite(h[v])):
+    if not np.isfinite(h[v]).all():
         raise ValueError("history: contains NaN or infinite values where valid")
     return _masked_movement_statistics(h, v, window)
 

@@ -346,7 +346,7 @@ class Tracker:
                 raise ValueError(f"observations[{oid!r}]: expected (x, y), got {p!r}") from None
             if q.shape != (2,):
                 raise ValueError(f"observations[{oid!r}]: expected (x, y), got shape {q.shape}")
-            if not np.all(np.isfinite(q)):
+            if not np.isfinite(q).all():
                 self.stats.non_finite += 1
                 continue
             if oid in frame:

@@ -374,7 +374,7 @@ class NavigationEnv(gym.Env[Obs, FloatArray]):
             raise RuntimeError("step: call reset() first")
         a = np.asarray(action, dtype=np.float64)
         what = "velocity" if ep.model is None else f"{ep.model.name} command"
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
+        if a.shape != (2,) or not np.isfinite(a).all():
             raise ValueError(f"action: expected a finite {what} of shape (2,), got {action!r}")
         scenario = ep.scenario
         x = ep.x

@@ -240,11 +240,11 @@ class Planner:
         count = v.sum(axis=-1)
         if not np.array_equal(v, np.arange(h.shape[2]) >= h.shape[2] - count[..., None]):
             raise ValueError("valid: each row must be a suffix (the most recent positions)")
-        if not np.all(np.isfinite(h[v])):
+        if not np.isfinite(h[v]).all():
             raise ValueError("hist: contains NaN or infinite values where valid")
         step_dt = self.info.dt if dt is None else positive(dt, "dt")
         s = as_float_array(self.episode_speed() if speed is None else speed, "speed")
-        if s.shape not in ((), (xq.shape[0],)) or not np.all(np.isfinite(s)) or np.any(s <= 0):
+        if s.shape not in ((), (xq.shape[0],)) or not np.isfinite(s).all() or np.any(s <= 0):
             raise ValueError(f"speed: expected positive speeds, scalar or ({xq.shape[0]},)")
         reach = spec.reach(np.broadcast_to(s, (xq.shape[0],)), step_dt)
         return plan_windows(spec, xq, g, h, count, reach)

@@ -79,7 +79,7 @@ def command_inputs(
     the goal ``(2,)``, the histories as a list of ``(T_i, 2)`` and the step (``dt``, or
     ``default_dt`` for ``None``); a bad one is a ``ValueError`` that names it."""
     s = as_float_array(state, "state")
-    if s.shape != (STATE_SIZE,) or not np.all(np.isfinite(s)):
+    if s.shape != (STATE_SIZE,) or not np.isfinite(s).all():
         raise ValueError(f"state: expected 5 finite numbers [x, y, theta, v, omega], got {s.shape}")
     g = as_points(goal, "goal")
     if g.shape != (2,):

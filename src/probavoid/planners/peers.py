@@ -340,7 +340,7 @@ class SocialForcePlanner(_VelocityMemory):
             sim.peds.update(state, None)  # keeps the initial speeds
             sim.step()
             x_next = np.array(sim.peds.pos()[0], dtype=np.float64)
-        if not np.all(np.isfinite(x_next)):
+        if not np.isfinite(x_next).all():
             # Coincident agents with equal velocities make the interaction term 0/0.
             return x.copy()
         return x_next

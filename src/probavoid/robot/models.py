@@ -89,7 +89,7 @@ def _as_state(state: ArrayLike, name: str = "state") -> FloatArray:
         raise ValueError(
             f"{name}: expected shape (..., 5) = [x, y, theta, v, omega], got {arr.shape}"
         )
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}: contains NaN or infinite values")
     return arr
 
@@ -144,7 +144,7 @@ def robot_state(
     cols = []
     for name, value in (("theta", theta), ("v", v), ("omega", omega)):
         arr = as_float_array(value, name)
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise ValueError(f"{name}: contains NaN or infinite values")
         cols.append(arr)
     cols[0] = kin.wrap_angle(cols[0])
@@ -233,7 +233,7 @@ class RobotModel(ABC):
         u = as_float_array(commands, "commands")
         if u.ndim < 2 or u.shape[-1] != 2:
             raise ValueError(f"commands: expected shape (..., H, 2), got {u.shape}")
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             raise ValueError("commands: contains NaN or infinite values")
         _check_broadcast(s, u, "commands", 2)
         h = _as_dt(dt)

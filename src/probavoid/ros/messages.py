@@ -31,6 +31,7 @@ __all__ = [
     "Odometry",
     "People",
     "decode",
+    "decode_people",
     "encode",
     "type_hash",
     "typestore",
@@ -217,7 +218,7 @@ def twist_stamped_msg(t: float, v: float, omega: float, vy: float = 0.0, *,
 
 
 def _finite(values: Any, what: str) -> None:
-    if not np.all(np.isfinite(np.asarray(values, dtype=np.float64))):
+    if not np.isfinite(np.asarray(values, dtype=np.float64)).all():
         raise BadMessage("non_finite", f"{what}: NaN or infinite value")
 
 
@@ -282,6 +283,71 @@ def read_people(msg: Any, typename: str) -> People:
     _finite(q, "people")
     _finite([msg.header.stamp.sec, msg.header.stamp.nanosec], "people stamp")
     return People(stamp_seconds(msg.header.stamp), str(msg.header.frame_id), ids, q)
+
+
+
+# The people topic's payloads, read in place (the node's hot path; rosbags builds a Python
+# object per field, 0.23 ms for 20 tracked people). Little-endian CDR only, and only a
+# payload laid out exactly as CDR lays out these types; anything else goes to rosbags,
+# whose verdict stands (tests/test_ros_messages.py checks the two agree).
+_F8 = "<f8"
+_TRACKED_PERSON = np.dtype({  # spencer_tracking_msgs/TrackedPerson, 8-aligned: 712 bytes
+    "names": ["track_id", "x", "y"], "formats": ["<u8", _F8, _F8], "offsets": [0, 32, 40],
+    "itemsize": 712})
+_POSE = np.dtype({"names": ["x", "y"], "formats": [_F8, _F8], "offsets": [0, 8],
+                  "itemsize": 56})  # geometry_msgs/Pose: position, orientation
+
+
+def _header_end(body: memoryview) -> tuple[float, str, int] | None:
+    """``(t, frame_id, offset after it)`` of the ``std_msgs/Header`` opening a little-endian
+    CDR body, or ``None`` if it is not laid out as one."""
+    if len(body) < 12:
+        return None
+    sec, nanosec, n = np.frombuffer(body, dtype="<i4", count=3).tolist()
+    if n < 1 or 12 + n > len(body) or body[12 + n - 1] != 0:
+        return None
+    try:
+        frame = bytes(body[12 : 12 + n - 1]).decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    if "\x00" in frame:
+        return None
+    return float(sec) + 1e-9 * float(nanosec & 0xFFFFFFFF), frame, 12 + n
+
+
+def _fast_people(data: bytes, typename: str) -> People | None:
+    raw = memoryview(data)
+    if len(raw) < 4 or raw[0] != 0 or raw[1] != 1:  # CDR_LE only
+        return None
+    body = raw[4:]
+    head = _header_end(body)
+    if head is None:
+        return None
+    t, frame, off = head
+    off = (off + 3) & ~3
+    if off + 4 > len(body):
+        return None
+    count = int(np.frombuffer(body, dtype="<u4", count=1, offset=off)[0])
+    off = (off + 4 + 7) & ~7 if count else off + 4
+    item = _TRACKED_PERSON if typename == TRACKED_PERSONS_TYPE else _POSE
+    if off + count * item.itemsize > len(body) or len(body) - (off + count * item.itemsize) > 3:
+        return None  # short, or longer than rosbags allows
+    rows = np.frombuffer(body, dtype=item, count=count, offset=off)
+    q = np.empty((count, 2))
+    q[:, 0], q[:, 1] = rows["x"], rows["y"]
+    _finite(q, "people")
+    ids = rows["track_id"].tolist() if typename == TRACKED_PERSONS_TYPE else list(range(count))
+    return People(t, frame, ids, q)
+
+
+def decode_people(data: bytes | bytearray | memoryview, typename: str) -> People:
+    """:func:`read_people` of :func:`decode`: the people frame in CDR ``data`` of
+    ``typename`` (one of :data:`PEOPLE_TYPES`), read in place when laid out as CDR lays it
+    out, else by rosbags; :class:`BadMessage` as those two raise it."""
+    if typename not in PEOPLE_TYPES:
+        raise BadMessage("type", f"people: unsupported type {typename}")
+    fast = _fast_people(bytes(data), typename)
+    return fast if fast is not None else read_people(decode(data, typename), typename)
 
 
 def read_goal(msg: Any) -> tuple[float, float, str]:

@@ -198,13 +198,13 @@ class Controller:
             self.drop("attachment", f"{topic}: {exc}")
             return None
         try:
+            if channel == "people":  # read in place (the common layout), else by rosbags
+                self._on_people(m.decode_people(payload, typename), now)
+                return None
             msg = m.decode(payload, typename)
             if channel == "odom":
                 return self._on_odom(m.read_odometry(msg), now)
-            if channel == "people":
-                self._on_people(m.read_people(msg, typename), now)
-            else:
-                self._on_goal(m.read_goal(msg))
+            self._on_goal(m.read_goal(msg))
         except m.BadMessage as exc:
             self.drop(exc.kind, str(exc))
         return None

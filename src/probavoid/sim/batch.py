@@ -626,7 +626,7 @@ class BatchEpisodes:
             raise RuntimeError("advance_commands: a holonomic robot; give positions (advance)")
         idx = self.active()
         u = np.ascontiguousarray(commands, dtype=np.float64).reshape(idx.size, 2)
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             raise RuntimeError(f"planner {self.planner!r} returned a non-finite command")
         t = self.t
         self._step_live(idx)
@@ -1008,7 +1008,7 @@ _FRAME_COLUMNS = (
 
 def _checked_step(x_next: object, planner: str, step: int) -> FloatArray:
     xn = np.asarray(x_next, dtype=np.float64)
-    if xn.shape != (2,) or not np.all(np.isfinite(xn)):
+    if xn.shape != (2,) or not np.isfinite(xn).all():
         raise RuntimeError(f"planner {planner!r} returned {x_next!r} at step {step}")
     return xn
 

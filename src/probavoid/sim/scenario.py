@@ -51,7 +51,7 @@ class ObstacleTracks:
         pres = np.asarray(self.present, dtype=bool)
         if pres.shape != pos.shape[:2]:
             raise ValueError(f"present: expected {pos.shape[:2]}, got {pres.shape}")
-        if not np.all(np.isfinite(pos[pres])):
+        if not np.isfinite(pos[pres]).all():
             raise ValueError("positions: NaN or infinite value where an obstacle is present")
         rad = np.broadcast_to(np.asarray(self.radius, dtype=np.float64), (pos.shape[1],))
         if np.any(~np.isfinite(rad)) or np.any(rad < 0):
@@ -245,13 +245,13 @@ class RandomWalk:
     def __post_init__(self) -> None:
         start = np.asarray(self.start, dtype=np.float64)
         n = start.shape[0] if start.ndim == 2 and start.shape[1] == 2 else -1
-        if n < 0 or not np.all(np.isfinite(start)):
+        if n < 0 or not np.isfinite(start).all():
             raise ValueError(f"start: expected finite (N, 2), got shape {start.shape}")
         heading = np.asarray(self.heading_deg, dtype=np.float64).reshape(-1)
         radius = np.asarray(self.radius, dtype=np.float64).reshape(-1)
-        if heading.shape != (n,) or not np.all(np.isfinite(heading)):
+        if heading.shape != (n,) or not np.isfinite(heading).all():
             raise ValueError(f"heading_deg: expected {n} finite values")
-        if radius.shape != (n,) or not np.all(np.isfinite(radius)) or np.any(radius < 0):
+        if radius.shape != (n,) or not np.isfinite(radius).all() or np.any(radius < 0):
             raise ValueError(f"radius: expected {n} finite values >= 0")
         for name in ("speed", "turn_deg"):
             value = getattr(self, name)

@@ -695,7 +695,7 @@ class StaticMap:
 
 
 def _check_coords(arr: FloatArray, where: str) -> None:
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{where}: contains NaN or infinite values")
     if np.any(np.abs(arr) > COORD_LIMIT):
         raise ValueError(f"{where}: coordinates must lie within {COORD_LIMIT:g} m of the origin")
