@@ -76,12 +76,14 @@ class _Track:
     growable arrays (appending and dropping the oldest are O(1); :meth:`times` and
     :meth:`positions` are views, so resampling copies nothing)."""
 
-    __slots__ = ("_t", "_q", "_lo", "_hi")
+    __slots__ = ("_t", "_q", "_lo", "_hi", "last_time", "last_x", "last_y")
 
     def __init__(self, capacity: int = 32) -> None:
         self._t = np.empty(capacity)
         self._q = np.empty((capacity, 2))
         self._lo = self._hi = 0
+        #: The newest observation, as Python floats (read at every frame).
+        self.last_time = self.last_x = self.last_y = math.nan
 
     def __len__(self) -> int:
         return self._hi - self._lo
@@ -96,6 +98,7 @@ class _Track:
         self._t[self._hi] = t
         self._q[self._hi] = q
         self._hi += 1
+        self.last_time, (self.last_x, self.last_y) = float(t), self._q[self._hi - 1].tolist()
 
     def clear(self) -> None:
         self._lo = self._hi = 0
@@ -105,14 +108,6 @@ class _Track:
         ``t`` (keep what the longest history can reach, plus one observation before it)."""
         while self._lo + 1 < self._hi and t - self._t[self._lo + 1] >= horizon:
             self._lo += 1
-
-    @property
-    def last_time(self) -> float:
-        return float(self._t[self._hi - 1])
-
-    @property
-    def last_position(self) -> FloatArray:
-        return self._q[self._hi - 1]
 
     def times(self) -> FloatArray:
         return self._t[self._lo : self._hi]
@@ -301,7 +296,9 @@ class Tracker:
                 track = self._tracks[oid] = _Track()
             elif len(track):
                 gap = t - track.last_time
-                if float(np.hypot(*(q - track.last_position))) > self.max_speed * gap + self.jump_m:
+                qx, qy = q.tolist()
+                dist = float(np.hypot(qx - track.last_x, qy - track.last_y))
+                if dist > self.max_speed * gap + self.jump_m:
                     self.stats.jumps += 1  # not the same person: a new track
                     track.clear()
                     self._filters.pop(oid, None)
@@ -346,7 +343,8 @@ class Tracker:
                 raise ValueError(f"observations[{oid!r}]: expected (x, y), got {p!r}") from None
             if q.shape != (2,):
                 raise ValueError(f"observations[{oid!r}]: expected (x, y), got shape {q.shape}")
-            if not np.isfinite(q).all():
+            qx, qy = q.tolist()
+            if not (math.isfinite(qx) and math.isfinite(qy)):
                 self.stats.non_finite += 1
                 continue
             if oid in frame:
