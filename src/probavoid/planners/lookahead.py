@@ -151,13 +151,13 @@ def _unicycle_rollouts(
                        nan if model.alpha_max is None else model.alpha_max])  # fmt: skip
     first = np.ascontiguousarray(first, dtype=np.float64)
     goal = np.ascontiguousarray(target[0], dtype=np.float64)
-    hold = np.broadcast_to(np.asarray(hold, dtype=np.float64), (s.shape[0],))
-    s = np.ascontiguousarray(s)
+    c = s.shape[0]
+    hold = np.ascontiguousarray(np.broadcast_to(np.asarray(hold, dtype=np.float64), (c,)))
+    out[:, 0] = s
+    dxy = np.empty((2, c))
+    dxy[0], dxy[1] = goal[0] - s[:, 0], goal[1] - s[:, 1]
     for k in range(steps):
-        held = np.ascontiguousarray(k < hold)
-        phi = np.arctan2(goal[1] - s[:, 1], goal[0] - s[:, 0])
-        s = unicycle_step(s, first, held, phi, goal, dt, limits)
-        out[:, k + 1] = s
+        unicycle_step(out, k, first, hold, np.arctan2(dxy[1], dxy[0]), goal, dt, limits, dxy)
     return out
 
 

@@ -38,19 +38,22 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 @njit(cache=True)
 def unicycle_step(
-    s: FloatArray, first: FloatArray, held: NDArray[np.bool_], phi: FloatArray,
-    target: FloatArray, dt: float, limits: FloatArray,
-) -> FloatArray:  # fmt: skip
-    """The states ``(C, 5)`` one step after ``s (C, 5)``: rows ``held`` apply ``first``,
-    the others the tracking law towards ``target (2,)`` with ``phi = arctan2(dy, dx)``
-    (numpy's, ``(C,)``). ``limits``: ``v_min, v_max, w_max, a_max, alpha_max`` (``nan``:
-    no limit)."""
+    out: FloatArray, k: int, first: FloatArray, hold: FloatArray, phi: FloatArray,
+    target: FloatArray, dt: float, limits: FloatArray, dxy: FloatArray,
+) -> None:  # fmt: skip
+    """Step ``k`` of the rollouts ``out (C, K + 1, 5)``: the states ``out[:, k + 1]`` one
+    step after ``out[:, k]``. Rows with ``k < hold`` apply ``first (C, 2)``, the others
+    the tracking law towards ``target (2,)`` with ``phi = arctan2(dxy[1], dxy[0])``
+    (numpy's, ``(C,)``), ``dxy (2, C)`` being ``target`` less the positions at step ``k``;
+    it is overwritten with those at step ``k + 1``. ``limits``: ``v_min, v_max, w_max,
+    a_max, alpha_max`` (``nan``: no limit)."""
     v_min, v_max, w_max, a_max, alpha_max = limits[0], limits[1], limits[2], limits[3], \
         limits[4]
-    out = np.empty_like(s)
-    for i in range(s.shape[0]):
-        x, y, theta, v0, w0 = s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4]
-        if held[i]:
+    for i in range(out.shape[0]):
+        x, y, theta, v0, w0 = out[i, k, 0], out[i, k, 1], out[i, k, 2], out[i, k, 3], \
+            out[i, k, 4]
+        held = k < hold[i]
+        if held:
             v, w = first[i, 0], first[i, 1]
         else:
             dx = target[0] - x
@@ -64,7 +67,7 @@ def unicycle_step(
             w = e / dt
             v = _clip(v, -1e100, 1e100)
             w = _clip(w, -1e100, 1e100)
-        for _ in range(1 if held[i] else 2):  # the law's clip, then advance's
+        for _ in range(1 if held else 2):  # the law's clip, then advance's
             if not math.isnan(a_max):
                 dv = a_max * dt
                 v = _clip(v, v0 - dv, v0 + dv)
@@ -77,9 +80,12 @@ def unicycle_step(
         sc = np.sin(half) / half if half != 0 else 1.0
         chord = v * dt * sc
         heading = theta + half
-        out[i, 0] = x + chord * np.cos(heading)
-        out[i, 1] = y + chord * np.sin(heading)
-        out[i, 2] = _wrap(theta + w * dt)
-        out[i, 3] = v
-        out[i, 4] = w
-    return out
+        nx = x + chord * np.cos(heading)
+        ny = y + chord * np.sin(heading)
+        out[i, k + 1, 0] = nx
+        out[i, k + 1, 1] = ny
+        out[i, k + 1, 2] = _wrap(theta + w * dt)
+        out[i, k + 1, 3] = v
+        out[i, k + 1, 4] = w
+        dxy[0, i] = target[0] - nx
+        dxy[1, i] = target[1] - ny
