@@ -1,4 +1,4 @@
-"""The compiled unicycle rollouts against the models' numpy path, bit for bit."""
+"""The compiled unicycle rollouts against the models' numpy path: bit for bit on this machine."""
 
 from __future__ import annotations
 
@@ -43,4 +43,10 @@ def test_unicycle_rollouts_equal_the_numpy_path(seed, c, steps, a_max, alpha_max
     a = command_rollouts(fast, state, goal, first, hold, steps, dt)
     b = command_rollouts(plain, state, goal, first, hold, steps, dt)
     assert a.shape == b.shape == (c, steps + 1, 5)
-    assert np.array_equal(a, b), np.abs(a - b).max()
+    if np.array_equal(a, b):  # bit for bit where numba's sin and cos are numpy's (here)
+        return
+    # Elsewhere numpy may take other SIMD sin / cos: the same within rounding, headings
+    # compared on the circle.
+    turn = (a[..., 2] - b[..., 2] + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(turn, 0.0, atol=1e-9)
+    np.testing.assert_allclose(a[..., [0, 1, 3, 4]], b[..., [0, 1, 3, 4]], rtol=0, atol=1e-9)
