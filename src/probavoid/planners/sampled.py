@@ -468,8 +468,13 @@ class SampledPlanner(Planner):
         s, g, hist, step_dt = command_inputs(state, goal, histories, dt, self.info.dt)
         turns = self.headings // 2 + 1
         first, plans = model_plans(model, s, g, self.steps(step_dt), turns, self.holds, step_dt)
-        path = first_step_path(model, s, first, step_dt, 20)  # (P, S + 1, 2)
-        return np.array(first[self._choose(s[:2], g, plans, path, hist, step_dt)])
+        # Each lattice command comes once per hold: its first step is swept once.
+        n_hold = len(self.holds)
+        lattice = (first.shape[0] - 1) // n_hold
+        rows = np.append(np.repeat(np.arange(lattice), n_hold), lattice)
+        path = first_step_path(model, s, first[np.append(np.arange(lattice) * n_hold, -1)],
+                               step_dt, 20)  # (lattice + 1, S + 1, 2)  # fmt: skip
+        return np.array(first[self._choose(s[:2], g, plans, path, hist, step_dt, rows)])
 
     def _choose(
         self,
@@ -479,17 +484,21 @@ class SampledPlanner(Planner):
         first: FloatArray,
         histories: list[FloatArray],
         dt: float,
+        rows: NDArray[np.intp] | None = None,
     ) -> int:
         """The plan to take among ``plans (P, H + 1, 2)``, whose first steps run along
-        ``first (P, S + 1, 2)``: the cheapest whose first step keeps off the walls and passes
-        the worst-case check against every obstacle's reach disc; failing the check, the
-        first step of most clearance from the discs; a first step that touches a wall loses
-        to any that does not."""
+        ``first (P, S + 1, 2)`` (or along ``first[rows]``, plans sharing first steps): the
+        cheapest whose first step keeps off the walls and passes the worst-case check
+        against every obstacle's reach disc; failing the check, the first step of most
+        clearance from the discs; a first step that touches a wall loses to any that does
+        not."""
         cost = self.plan_cost(x, goal, plans, histories, dt)
         allowed = None
         if self._walls is not None:
             need = self.info.robot_radius + self.margin
             wall = first_step_wall_clearance(self._walls, first, need)
+            if rows is not None:
+                wall = wall[rows]
             if not np.any(wall >= 0):
                 return int(np.argmax(wall))
             allowed = wall >= 0
@@ -502,6 +511,8 @@ class SampledPlanner(Planner):
             clear = first_step_clearance(x, first[:, 1], pos, disc_c, disc_r)
         else:
             clear = path_disc_clearance(first, pos, disc_c, disc_r)
+        if rows is not None:
+            clear = clear[rows]
         ok = clear >= reach + 1e-3
         if allowed is not None:
             ok &= allowed
