@@ -33,6 +33,7 @@ limits win: ``clip`` returns the command within them nearest to the state's curr
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -534,6 +535,21 @@ class Unicycle(_ArcModel):
 
     def _reachable_box(self, s: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
         return self._clip(s, np.full(2, -np.inf), dt), self._clip(s, np.full(2, np.inf), dt)
+
+    def _lattice(self, s: FloatArray, dt: float, n_v: int, n_w: int) -> FloatArray:
+        if self.a_max is None and self.alpha_max is None and s.ndim == 1:
+            return _fixed_lattice(self, n_v, n_w)  # no limit depends on the state
+        return super()._lattice(s, dt, n_v, n_w)
+
+
+@functools.lru_cache(maxsize=64)
+def _fixed_lattice(model: Unicycle, n_v: int, n_w: int) -> FloatArray:
+    """The lattice of a unicycle without acceleration limits (the same at every state),
+    read-only."""
+    lo, hi = model._reachable_box(np.zeros(STATE_SIZE), 1.0)
+    out = _box_lattice(lo, hi, n_v, n_w)
+    out.flags.writeable = False
+    return out
 
 
 def _with_batch(x: NDArray[Any], *arrays: FloatArray) -> NDArray[Any]:
