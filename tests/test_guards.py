@@ -12,7 +12,13 @@ from hypothesis import strategies as st
 
 import probavoid as pa
 from probavoid.field import PotentialField
-from probavoid.region import DegenerateRegionError, PredictionRegion, mahalanobis_sq, pdf
+from probavoid.region import (
+    POINT_AXIS,
+    DegenerateRegionError,
+    PredictionRegion,
+    mahalanobis_sq,
+    pdf,
+)
 from probavoid.sim.scenario import ObstacleTracks, Scenario
 
 NAN, INF = float("nan"), float("inf")
@@ -226,7 +232,8 @@ def test_nearest_point_is_the_robot_inside_and_on_the_boundary_outside(data, k, 
     assert np.all(np.isfinite(xd))
     eps = 1e-12 * (1.0 + np.abs(region.mean).max() + np.abs(x).max())
     a, b, _ = region.semi_axes()
-    if b > 0 and region.mahalanobis_sq(x) < k**2:  # strictly inside: the robot itself
+    # Strictly inside: the robot itself (a region of semi-axes within POINT_AXIS is a point).
+    if a > POINT_AXIS and b > 0 and region.mahalanobis_sq(x) < k**2:
         np.testing.assert_array_equal(xd, x)
         return
     if region.contains(x):  # on the boundary, or within rounding of a segment or point
