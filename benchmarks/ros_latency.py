@@ -4,9 +4,10 @@ the simulated robot of ``probavoid ros demo`` with 20 tracked people at 20 Hz.
 The robot publishes ``/odom`` and ``TrackedPersons`` at ``--rate`` Hz and goes back and forth
 between the crowd suite's start and goal (a new goal at each arrival) for ``--seconds``;
 each latency is from publishing an odometry message to receiving the command that answers
-it (router in between, as with ``rmw_zenohd``). Counted: commands *late* by more than one
-period, odometry messages never answered (*missing*). Targets (issue 24): median <= 5 ms,
-p99 <= 20 ms; a 10-minute run (``--seconds 600``) with no command missing or late.
+it (a router for discovery, as ``rmw_zenohd``; the two sessions then connect directly).
+Counted: commands *late* by more than one period, odometry messages never answered
+(*missing*). Targets (issue 24): median <= 5 ms, p99 <= 20 ms; a 10-minute run
+(``--seconds 600``) with no command missing or late.
 
     python benchmarks/ros_latency.py [--seconds 60] [--planner paper,predictive]
                                      [--kinematics unicycle,holonomic] [--humans 20]
