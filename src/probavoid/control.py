@@ -148,7 +148,8 @@ class ControlLoopPlanner:
         self.once_per_dt = self.planner.kernel() is None and not self._needs_velocity
         self._anchor: tuple[float, FloatArray] | None = None
         self._last_velocity = np.zeros(2)
-        self._last_v_omega = np.zeros(2)
+        #: The last state and command, to read the applied ``v, omega`` from (``(3,)`` states).
+        self._last_command: tuple[FloatArray, FloatArray, float] | None = None
         #: The last plan: its time, the tracker's frame then, the goal, the command.
         self._held: tuple[float, float | None, FloatArray, FloatArray] | None = None
 
@@ -157,7 +158,7 @@ class ControlLoopPlanner:
         self.planner.reset(self.info)
         self._anchor = None
         self._last_velocity = np.zeros(2)
-        self._last_v_omega = np.zeros(2)
+        self._last_command = None
         self._held = None
 
     def plan(
@@ -213,13 +214,13 @@ class ControlLoopPlanner:
         dt = self.info.dt
         histories = tracker.histories(t)
         if model is not None:
-            full = state if state.shape == (5,) else np.concatenate([state, self._last_v_omega])
+            full = state if state.shape == (5,) else np.concatenate([state, self._v_omega()])
             if self._needs_velocity:
                 self.planner.reset(self.info)
                 v = full[3] * np.array([np.cos(full[2]), np.sin(full[2])])
                 self.planner.plan(x - v * dt, g, histories, dt)  # seeds its last position
             u = np.asarray(self.planner.command(full, g, histories, dt), dtype=np.float64)
-            self._last_v_omega = np.asarray(model.step(full, u, dt), dtype=np.float64)[3:5]
+            self._last_command = (full.copy(), u.copy(), dt)  # v, omega: read when needed
             return u
         if self._needs_velocity:
             self.planner.reset(self.info)
@@ -229,6 +230,14 @@ class ControlLoopPlanner:
         velocity = clip_speed((x_next - x) / dt, self.info.speed)
         self._last_velocity = velocity
         return velocity
+
+    def _v_omega(self) -> FloatArray:
+        """The ``v, omega`` the last command gives, as the model's ``step`` records them
+        (zero before the first)."""
+        if self._last_command is None or self.robot_model is None:
+            return np.zeros(2)
+        full, u, dt = self._last_command
+        return np.asarray(self.robot_model.step(full, u, dt), dtype=np.float64)[3:5]
 
     def _estimate_velocity(self, x: FloatArray, t: float | None, tracker: Tracker) -> FloatArray:
         now = t if t is not None else tracker.time
