@@ -145,7 +145,8 @@ class SimResult:
     final_speed: float = 0.0
 
     def summary(self, period: float) -> dict[str, Any]:
-        lat = np.array(self.latencies) * 1e3
+        from probavoid.ros.node import latency_summary
+
         return {
             "reached_goal": self.reached_goal,
             "collided": self.collided,
@@ -155,12 +156,7 @@ class SimResult:
             "goals_reached": self.goals_reached,
             "odom_sent": self.odom_sent,
             "commands": self.commands,
-            "latency_ms": {
-                "n": int(lat.size),
-                "median": float(np.median(lat)) if lat.size else None,
-                "p99": float(np.percentile(lat, 99)) if lat.size else None,
-                "max": float(lat.max()) if lat.size else None,
-            },
+            "latency_ms": latency_summary(self.latencies),
             "late": self.late,
             "missing": self.missing,
             "period_ms": 1e3 * period,

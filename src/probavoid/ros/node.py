@@ -84,7 +84,6 @@ class NodeStats:
     latencies: list[float] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
-        lat = np.array(self.latencies) * 1e3
         return {
             "received": dict(self.received),
             "dropped": dict(self.dropped),
@@ -94,13 +93,21 @@ class NodeStats:
             "goals": self.goals,
             "goals_reached": self.reached,
             "markers": self.markers,
-            "node_latency_ms": {
-                "n": int(lat.size),
-                "median": float(np.median(lat)) if lat.size else None,
-                "p99": float(np.percentile(lat, 99)) if lat.size else None,
-                "max": float(lat.max()) if lat.size else None,
-            },
+            "node_latency_ms": latency_summary(self.latencies),
         }
+
+
+def latency_summary(seconds: list[float]) -> dict[str, Any]:
+    """``n``, ``median``, ``p99`` and ``max`` of latencies given in seconds, in ms (``None``
+    for none)."""
+    lat = np.array(seconds) * 1e3
+    some = bool(lat.size)
+    return {
+        "n": int(lat.size),
+        "median": float(np.median(lat)) if some else None,
+        "p99": float(np.percentile(lat, 99)) if some else None,
+        "max": float(lat.max()) if some else None,
+    }
 
 
 class Controller:
