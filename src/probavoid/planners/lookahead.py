@@ -153,7 +153,6 @@ def _unicycle_rollouts(
     goal = np.ascontiguousarray(target[0], dtype=np.float64)
     c = s.shape[0]
     hold = np.ascontiguousarray(np.broadcast_to(np.asarray(hold, dtype=np.float64), (c,)))
-    out[:, 0] = s
     dxy = np.empty((2, c))
     dxy[0], dxy[1] = goal[0] - s[:, 0], goal[1] - s[:, 1]
     for k in range(steps):

@@ -468,7 +468,8 @@ class SampledPlanner(Planner):
         s, g, hist, step_dt = command_inputs(state, goal, histories, dt, self.info.dt)
         turns = self.headings // 2 + 1
         first, plans = model_plans(model, s, g, self.steps(step_dt), turns, self.holds, step_dt)
-        # Each lattice command comes once per hold: its first step is swept once.
+        # model_plans' layout: each lattice command once per hold, then the tracking law.
+        # A first step the plans share is swept and checked once.
         n_hold = len(self.holds)
         lattice = (first.shape[0] - 1) // n_hold
         rows = np.append(np.repeat(np.arange(lattice), n_hold), lattice)

@@ -285,7 +285,6 @@ def read_people(msg: Any, typename: str) -> People:
     return People(stamp_seconds(msg.header.stamp), str(msg.header.frame_id), ids, q)
 
 
-
 # The people topic's payloads, read in place (the node's hot path; rosbags builds a Python
 # object per field, 0.23 ms for 20 tracked people). Little-endian CDR only, and only a
 # payload laid out exactly as CDR lays out these types; anything else goes to rosbags,
