@@ -141,9 +141,10 @@ def _unicycle_rollouts(
     model: Unicycle, s: FloatArray, first: FloatArray, hold: FloatArray, target: FloatArray,
     steps: int, dt: float, out: FloatArray,
 ) -> FloatArray:  # fmt: skip
-    """:func:`command_rollouts` for a unicycle: each step compiled
-    (:func:`probavoid.robot._arc_jit.unicycle_step`), the bearing's ``arctan2`` numpy's."""
-    from probavoid.robot._arc_jit import unicycle_step
+    """:func:`command_rollouts` for a unicycle, compiled
+    (:func:`probavoid.robot._arc_jit.unicycle_rollouts`: numpy's arithmetic, bit for bit)."""
+    from probavoid._vecmath import SVML
+    from probavoid.robot._arc_jit import unicycle_rollouts
 
     nan = float("nan")
     limits = np.array([model.v_min, model.v_max, model.w_max,
@@ -153,10 +154,7 @@ def _unicycle_rollouts(
     goal = np.ascontiguousarray(target[0], dtype=np.float64)
     c = s.shape[0]
     hold = np.ascontiguousarray(np.broadcast_to(np.asarray(hold, dtype=np.float64), (c,)))
-    dxy = np.empty((2, c))
-    dxy[0], dxy[1] = goal[0] - s[:, 0], goal[1] - s[:, 1]
-    for k in range(steps):
-        unicycle_step(out, k, first, hold, np.arctan2(dxy[1], dxy[0]), goal, dt, limits, dxy)
+    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, SVML)
     return out
 
 

@@ -4,10 +4,10 @@
 One step of :func:`probavoid.planners.lookahead.command_rollouts` — the tracking law
 (:mod:`probavoid.robot.tracking`), ``Unicycle._clip`` twice (the law's own clip, then
 ``advance``'s) and the exact arc (:func:`probavoid.robot.kinematics.arc_step`) — in scalar
-loops with the same operations in the same order. The bearing's ``arctan2`` stays numpy's
-(the caller computes it): numba's differs from it in the last bit for some inputs, and
-everything else here agrees with numpy bit for bit, so the rollouts do too (the suites'
-``bench --json`` is unchanged).
+loops with the same operations in the same order, and the bearing's ``arctan2`` numpy's
+own (:func:`probavoid._vecmath.atan2_into`: numba's differs from it in the last bit for
+some inputs), so the rollouts agree with numpy's bit for bit (the suites' ``bench --json``
+is unchanged). :func:`unicycle_rollouts` runs every step in one call.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+
+from probavoid._vecmath import atan2_into
 
 FloatArray = NDArray[np.float64]
 _TWO_PI = 2.0 * np.pi
@@ -89,3 +91,22 @@ def unicycle_step(
         out[i, k + 1, 4] = w
         dxy[0, i] = target[0] - nx
         dxy[1, i] = target[1] - ny
+
+
+@njit(cache=True)
+def unicycle_rollouts(
+    out: FloatArray, first: FloatArray, hold: FloatArray, target: FloatArray, dt: float,
+    limits: FloatArray, steps: int, svml: bool,
+) -> None:  # fmt: skip
+    """Every step of the rollouts ``out (C, steps + 1, 5)`` from their first states
+    ``out[:, 0]`` (:func:`unicycle_step` after step; ``svml``:
+    :data:`probavoid._vecmath.SVML`)."""
+    c = out.shape[0]
+    dxy = np.empty((2, c))
+    phi = np.empty(c)
+    for i in range(c):
+        dxy[0, i] = target[0] - out[i, 0, 0]
+        dxy[1, i] = target[1] - out[i, 0, 1]
+    for k in range(steps):
+        atan2_into(phi, dxy[1], dxy[0], c, svml)
+        unicycle_step(out, k, first, hold, phi, target, dt, limits, dxy)

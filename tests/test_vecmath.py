@@ -1,0 +1,49 @@
+"""The compiled kernels' arctan2 and power: numpy's, bit for bit (SVML where numpy uses it)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from probavoid import _vecmath as vm
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.integers(0, 40), elements=finite),
+       arrays(np.float64, st.integers(0, 40), elements=finite))
+def test_atan2_is_numpys(y, x):
+    n = min(y.size, x.size)
+    out = np.full(n, np.nan)
+    vm.atan2_into(out, y, x, n, vm.SVML)
+    assert np.array_equal(out, np.arctan2(y[:n], x[:n]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.integers(0, 40), elements=st.floats(0.0, 1e6)),
+       arrays(np.float64, st.integers(0, 40), elements=st.floats(-6.0, 6.0)))
+def test_power_is_numpys(x, p):
+    n = min(x.size, p.size)
+    out = np.full(n, np.nan)
+    vm.power_into(out, x, p, n, vm.SVML)
+    with np.errstate(divide="ignore", over="ignore"):
+        assert np.array_equal(out, np.power(x[:n], p[:n]))
+
+
+def test_many_values_and_the_chosen_routine():
+    """A million values across magnitudes, every quadrant; and the routine chosen is the
+    one numpy's dispatch table names, on this machine."""
+    rng = np.random.default_rng(7)
+    n = 1_000_003
+    y = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 6, n)
+    x = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 6, n)
+    out = np.empty(n)
+    vm.atan2_into(out, y, x, n, vm.SVML)
+    assert np.array_equal(out, np.arctan2(y, x))
+    base, expo = np.abs(y), rng.uniform(-4, 4, n)
+    vm.power_into(out, base, expo, n, vm.SVML)
+    assert np.array_equal(out, np.power(base, expo))
+    assert vm.SVML == (vm._HAVE_SVML and vm._numpy_dispatch_svml())
