@@ -493,3 +493,34 @@ def test_cli_predict_reports_adapted_and_offline_coverage(tmp_path: Path) -> Non
     assert off["coverage"] == obj["coverage_offline"] and off["calibration"]["scene_prior"] is None
     res = run(app, ["predict", "--data", str(path), "--model", "calibrated"])
     assert res.exit_code == 0 and "offline" in res.output
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(1, 5),
+    length=st.integers(1, 24),
+    horizons=st.integers(1, 16),
+    dt=st.sampled_from([0.1, 0.25, 0.4]),
+    scale=st.sampled_from([0.0, 0.01, 0.3, 1.5]),
+    variant=st.sampled_from([{}, {"speed_power": 1.7, "noise_gain": 0.3, "accel_gain": 0.2,
+                                  "cross_ratio": 0.4, "residual_horizons": 3},
+                             {"speed_power": 0.5, "residual_horizons": 2}]),
+)
+def test_compiled_covariance_is_the_numpy_formula_bit_for_bit(
+    seed, n, length, horizons, dt, scale, variant
+):
+    """calibrated_covariance runs compiled; the numpy functions (kept for the fit) give
+    the same numbers exactly, for the shipped model and for others."""
+    import probavoid.calibration as cal
+
+    m = dataclasses.replace(cal.as_calibrated_model(None), **variant)
+    rng = np.random.default_rng(seed)
+    hist = np.cumsum(rng.normal(size=(n, length, 2)) * scale, axis=1) + rng.normal(size=(n, 1, 2))
+    if length >= 3 and rng.random() < 0.2:
+        hist[:, -2:] = hist[:, -3:-2]  # stopped
+    hs = np.arange(1, horizons + 1, dtype=np.float64)
+    got = cal.calibrated_covariance(hist, hs, dt, m)
+    want = cal._adaptive_covariance(cal._track_features(hist, m, dt), hs, dt, m)
+    assert got.shape == (n, horizons, 2, 2)
+    assert np.array_equal(got, want)

@@ -285,7 +285,13 @@ class CalibratedModel:
 
     def base(self) -> CalibratedModel:
         """The same model without the per-track adaptation and global scale (``Σ_0``)."""
-        return dataclasses.replace(self, residual_horizons=0, prior_strength=1.0, scale=1.0)
+        return _base_of(self)
+
+
+@functools.lru_cache(maxsize=32)
+def _base_of(m: CalibratedModel) -> CalibratedModel:
+    """:meth:`CalibratedModel.base`, built once per model (the planners ask at every step)."""
+    return dataclasses.replace(m, residual_horizons=0, prior_strength=1.0, scale=1.0)
 
 
 # --- model files ---------------------------------------------------------------------------
@@ -694,8 +700,37 @@ def calibrated_covariance(
     hs = np.atleast_1d(np.asarray(horizons, dtype=np.float64))
     if hs.ndim != 1 or np.any(hs < 1) or np.any(hs != np.round(hs)):
         raise ValueError(f"horizons: must be positive integers, got {horizons!r}")
-    cov = _adaptive_covariance(_track_features(hist, m, dt), hs, dt, m)
+    cov = _compiled_covariance(hist, hs, dt, m)
     return cov[..., 0, :, :] if np.ndim(horizons) == 0 else cov
+
+
+def _horizon_terms(h: FloatArray, dt: float, m: CalibratedModel) -> FloatArray:
+    """``(4, H)``: the terms of :func:`_covariance_from_features` that depend on the
+    horizons ``h`` alone (its diagonal, noise, speed and acceleration factors)."""
+    t = h * dt
+    return np.stack([m.floor**2 + m.growth**2 * t**m.growth_power, m.noise_gain * h**m.noise_power,
+                     t**m.speed_time_power, t**m.accel_power])  # fmt: skip
+
+
+def _compiled_covariance(
+    hist: FloatArray, hs: FloatArray, dt: float, m: CalibratedModel
+) -> FloatArray:
+    """``_adaptive_covariance(_track_features(hist, m, dt), hs, dt, m)``, ``(..., H, 2, 2)``,
+    compiled (:mod:`probavoid._covariance_jit`: the same numbers, bit for bit)."""
+    from probavoid._covariance_jit import adaptive_covariance
+    from probavoid._vecmath import SVML
+
+    base = m.base()
+    batch = hist.shape[:-2]
+    flat = np.ascontiguousarray(hist.reshape((-1,) + hist.shape[-2:]), dtype=np.float64)
+    past = np.arange(1, m.residual_horizons + 1, dtype=np.float64)
+    cov = adaptive_covariance(
+        flat, np.ascontiguousarray(hs), float(dt), int(m.obs_window), int(m.residual_horizons),
+        _horizon_terms(hs, dt, base), np.ascontiguousarray(_horizon_terms(past, dt, base)),
+        float(base.speed_gain**2), float(base.speed_power), float(base.cross_ratio),
+        float(base.accel_gain**2), float(m.prior_strength), float(m.scale), _M2_CAP, SVML,
+    )  # fmt: skip
+    return np.asarray(cov.reshape(batch + cov.shape[1:]))
 
 
 def calibrated_region(
