@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import probavoid as pa
 from probavoid.planners.base import EpisodeInfo
@@ -453,3 +455,52 @@ def test_without_a_model_or_walls_command_is_plans_next_position() -> None:
     q = PredictivePlanner()
     q.reset(EpisodeInfo(dt=1.0, speed=0.5))
     np.testing.assert_array_equal(p.command(np.zeros(5), g, hist), q.plan(x, g, hist))
+
+
+def _numpy_region_repulsion(p, path, hs, pos, vel, cov, dt, done):
+    """The region repulsion in numpy (as it was before it was compiled): the reference."""
+    from probavoid.planners.predictive import _inverse_2x2, inflated_shape
+
+    info = p.info
+    radius = (info.robot_radius + info.obstacle_radius if p.inflate else 0.0) + p.margin
+    q_inv = _inverse_2x2(inflated_shape(cov, p.k, radius))
+    centre = pos[:, None, :] + hs[None, :, None] * vel[:, None, :]
+    rel = path[:, None, :, :] - centre[None]
+    if p.pass_behind and p.ahead_m > 0:
+        span = p.ahead_m / (info.speed * dt)
+        v2 = np.square(vel).sum(-1)
+        s_along = np.clip(np.einsum("cnhi,ni->cnh", rel, vel)
+                          / np.where(v2 > 0, v2, 1.0)[None, :, None], 0.0, span)
+        rel = rel - s_along[..., None] * vel[None, :, None, :]
+    clear, _ = radial_clearance(rel, q_inv[None])
+    phi = bounded_repulsion(clear, p.influence, radius, p.bounded)
+    if p.time_weight:
+        phi = phi * p._weights(hs, dt)
+    if done is not None:
+        phi = np.where(done[:, None, :], 0.0, phi)
+    return phi.max(axis=-1).sum(axis=-1)
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), c=st.integers(1, 30), n=st.integers(1, 12),
+       h=st.integers(1, 8), options=st.sampled_from([{}, {"bounded": False},
+                                                      {"pass_behind": False},
+                                                      {"time_weight": False}]),
+       masked=st.booleans())
+def test_compiled_region_repulsion_is_numpys(seed, c, n, h, options, masked):
+    """The compiled repulsion gives the numpy formula's numbers exactly: inside, on and
+    outside the regions, standing and moving obstacles, robots on a region's centre."""
+    rng = np.random.default_rng(seed)
+    p = PredictivePlanner(**options)
+    p.reset(EpisodeInfo(dt=0.25, speed=1.0, robot_radius=0.3, obstacle_radius=0.3))
+    pos = rng.uniform(-3, 3, (n, 2))
+    vel = rng.normal(size=(n, 2)) * rng.choice([0.0, 0.1], size=(n, 1))
+    a = rng.normal(size=(n, h, 2, 2)) * 0.3
+    cov = a @ np.swapaxes(a, -1, -2) + 1e-4 * np.eye(2)
+    hs = np.arange(1, h + 1, dtype=np.float64)
+    path = rng.uniform(-3, 3, (c, h, 2))
+    path[0, 0] = pos[0] + vel[0]  # on a centre
+    done = rng.random((c, h)) < 0.2 if masked else None
+    got = p._region_repulsion(path, hs, pos, vel, cov, 0.25, done)
+    want = _numpy_region_repulsion(p, path, hs, pos, vel, cov, 0.25, done)
+    assert np.array_equal(got, want)

@@ -931,32 +931,32 @@ class PredictivePlanner(Planner):
         horizons ``hs (H,)`` against the regions of :meth:`obstacle_regions` (``pos, vel
         (N, 2)``, ``cov (N, H, 2, 2)``), inflated by both radii plus ``margin`` and stretched
         forward into the capsule; the positions ``done (C, H)`` do not count."""
+        from probavoid.planners._field_jit import region_repulsion
+
         info = self.info
         r_sum = info.robot_radius + info.obstacle_radius if self.inflate else 0.0
         radius = r_sum + self.margin
         # The obstacle region is centred on p + h v.
         q_inv = _inverse_2x2(inflated_shape(cov, self.k, radius))  # (N, H, 2, 2)
         centre = pos[:, None, :] + hs[None, :, None] * vel[:, None, :]  # (N, H, 2)
-        rel = path[:, None, :, :] - centre[None]  # (C, N, H, 2)
-        if self.pass_behind and self.ahead_m > 0:
-            # The region at h is stretched forward along the predicted motion into a
-            # capsule: where the obstacle will be while the robot drives ahead_m metres.
-            # Crossing its path ahead of it costs more than crossing where it has been.
-            span = self.ahead_m / (info.speed * dt)
-            v2 = np.square(vel).sum(-1)  # (N,)
-            s_along = np.clip(
-                np.einsum("cnhi,ni->cnh", rel, vel) / np.where(v2 > 0, v2, 1.0)[None, :, None],
-                0.0,
-                span,
-            )
-            rel = rel - s_along[..., None] * vel[None, :, None, :]
-        clear, _ = radial_clearance(rel, q_inv[None])
-        phi = bounded_repulsion(clear, self.influence, radius, self.bounded)
-        if self.time_weight:
-            phi = phi * self._weights(hs, dt)
-        if done is not None:
-            phi = np.where(done[:, None, :], 0.0, phi)
-        return np.asarray(phi.max(axis=-1).sum(axis=-1), dtype=np.float64)  # (C,)
+        # The clearance of a point at the centre: minus the region's major semi-axis.
+        at_centre = -np.sqrt(1.0 / np.max(np.linalg.eigvalsh(q_inv), axis=-1))  # (N, H)
+        # With pass_behind, the region at h is stretched forward along the predicted
+        # motion into a capsule: where the obstacle will be while the robot drives ahead_m
+        # metres. Crossing its path ahead of it costs more than crossing where it has been.
+        capsule = bool(self.pass_behind and self.ahead_m > 0)
+        v2 = np.square(vel).sum(-1)  # (N,)
+        weighted = bool(self.time_weight)
+        masked = done is not None
+        return np.asarray(region_repulsion(
+            np.ascontiguousarray(path, dtype=np.float64), np.ascontiguousarray(centre),
+            np.ascontiguousarray(vel, dtype=np.float64), np.ascontiguousarray(q_inv),
+            np.ascontiguousarray(at_centre), capsule, self.ahead_m / (info.speed * dt),
+            np.where(v2 > 0, v2, 1.0), float(self.influence), max(float(radius), 1e-9),
+            bool(self.bounded), self._weights(hs, dt) if weighted else hs,
+            weighted, np.ascontiguousarray(done) if masked else np.zeros((1, 1), dtype=bool),
+            masked,
+        ), dtype=np.float64)  # (C,)  # fmt: skip
 
     def _weights(self, hs: FloatArray, dt: float) -> FloatArray:
         """``w_h = exp(-(h - 1) v dt / tau_m)`` at the horizons ``hs (H,)``."""
