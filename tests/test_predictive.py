@@ -504,3 +504,46 @@ def test_compiled_region_repulsion_is_numpys(seed, c, n, h, options, masked):
     got = p._region_repulsion(path, hs, pos, vel, cov, 0.25, done)
     want = _numpy_region_repulsion(p, path, hs, pos, vel, cov, 0.25, done)
     assert np.array_equal(got, want)
+
+
+def _numpy_erratic_movers(p, histories, dt):
+    """The erratic movers in numpy (as before they were compiled): the reference."""
+    from probavoid.planners.base import group_histories
+    from probavoid.planners.obstacles import looks_independent
+
+    out = np.zeros(len(histories), dtype=bool)
+    least = 4 if p.info.position_noise == 0 else max(4, p.drift_window + 1)
+    long = np.array([i for i, h in enumerate(histories) if len(h) >= least], dtype=np.intp)
+    for idx, stacked in group_histories([histories[i] for i in long]):
+        moves = np.diff(stacked[:, -(p.drift_window + 1):], axis=1)
+        mean = moves.mean(axis=1)
+        ref = np.arctan2(mean[:, 1], mean[:, 0])
+        turn = np.arctan2(moves[..., 1], moves[..., 0]) - ref[:, None]
+        turn = np.abs((turn + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+        scatter = np.square(moves - mean[:, None]).sum(-1).mean(-1)
+        noise2 = 4.0 * p.info.position_noise**2
+        out[long[idx]] = (looks_independent(stacked, p.drift_window)
+                          & (np.hypot(mean[:, 0], mean[:, 1]) >= p.handoff_speed * dt)
+                          & (turn >= math.radians(p.handoff_deg) - 1e-12)
+                          & (scatter > 2.0 * noise2))
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 15), noise=st.sampled_from([0.0, 0.05]),
+       jitter=st.sampled_from([0.0, 0.02, 0.3]))
+def test_compiled_erratic_movers_are_numpys(seed, n, noise, jitter):
+    """The compiled erratic-mover test answers as the numpy one, walker by walker, for
+    histories of every length, smooth walkers, erratic ones and standing ones."""
+    rng = np.random.default_rng(seed)
+    p = PredictivePlanner()
+    p.reset(EpisodeInfo(dt=0.25, speed=1.0, robot_radius=0.3, obstacle_radius=0.3,
+                        position_noise=noise))
+    histories = []
+    for _ in range(n):
+        t = int(rng.integers(1, 25))
+        step = rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+        moves = step + rng.normal(size=(t, 2)) * jitter
+        histories.append(np.cumsum(moves, axis=0) + rng.uniform(-3, 3, 2))
+    got = p.erratic_movers(histories, 0.25)
+    assert np.array_equal(got, _numpy_erratic_movers(p, histories, 0.25))

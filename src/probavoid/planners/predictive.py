@@ -559,28 +559,22 @@ class PredictivePlanner(Planner):
         memory of earlier steps: seen at least 4 times, :meth:`erratic`, a mean move of at
         least ``handoff_speed * dt`` over the last ``drift_window`` moves, and one of those
         moves at least ``handoff_deg`` off their mean direction."""
-        out = np.zeros(len(histories), dtype=bool)
+        from probavoid._vecmath import SVML
+        from probavoid.planners._obstacles_jit import erratic_movers
+
+        if not histories:
+            return np.zeros(0, dtype=bool)
         # With measurement noise, a few moves cannot tell noise from motion: judge a full
-        # window of them.
+        # window of them. Measurement noise of sigma makes moves scatter by 4 sigma^2 about
+        # their mean (two positions' errors each, on two axes): only twice that is motion.
         least = 4 if self.info.position_noise == 0 else max(4, self.drift_window + 1)
-        long = np.array([i for i, h in enumerate(histories) if len(h) >= least], dtype=np.intp)
-        for idx, stacked in group_histories([histories[i] for i in long]):
-            moves = np.diff(stacked[:, -(self.drift_window + 1) :], axis=1)  # (n, K, 2)
-            mean = moves.mean(axis=1)
-            ref = np.arctan2(mean[:, 1], mean[:, 0])
-            turn = np.arctan2(moves[..., 1], moves[..., 0]) - ref[:, None]
-            turn = np.abs((turn + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
-            # Measurement noise of sigma makes moves scatter by 4 sigma^2 about their mean
-            # (two positions' errors each, on two axes): only twice that is motion.
-            scatter = np.square(moves - mean[:, None]).sum(-1).mean(-1)
-            noise2 = 4.0 * self.info.position_noise**2
-            out[long[idx]] = (
-                self.erratic(stacked)
-                & (np.hypot(mean[:, 0], mean[:, 1]) >= self.handoff_speed * dt)
-                & (turn >= math.radians(self.handoff_deg) - 1e-12)
-                & (scatter > 2.0 * noise2)
-            )
-        return out
+        noise2 = 4.0 * self.info.position_noise**2
+        lengths = np.array([h.shape[0] for h in histories], dtype=np.intp)
+        starts = np.cumsum(lengths) - lengths
+        return np.asarray(erratic_movers(
+            np.ascontiguousarray(np.concatenate(histories), dtype=np.float64), starts, lengths,
+            least, int(self.drift_window), self.handoff_speed * dt,
+            math.radians(self.handoff_deg) - 1e-12, 2.0 * noise2, SVML))  # fmt: skip
 
     def _hand_off(self, histories: list[FloatArray], dt: float) -> bool:
         """Whether this step goes to the sampled MPC: some obstacle is an erratic mover now,

@@ -1,0 +1,81 @@
+"""Which obstacles are erratic movers now, compiled (numba).
+
+:func:`erratic_movers` is :meth:`probavoid.planners.predictive.PredictivePlanner.erratic_movers`
+(with :func:`probavoid.planners.obstacles.looks_independent`, the back-test) track by track,
+on every history at once (``points`` their positions end to end), with numpy's operations
+in numpy's order: a mean over the moves summed in order, a mean of squares over them
+summed pairwise as numpy sums a row, numpy's ``arctan2`` (:mod:`probavoid._vecmath`). Its
+answers are numpy's (``tests/test_predictive.py`` checks it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from probavoid._vecmath import atan2_into
+from probavoid.planners._field_jit import row_sum
+
+FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def erratic_movers(
+    points: FloatArray, starts: NDArray[np.intp], lengths: NDArray[np.intp], least: int,
+    window: int, min_step: float, min_turn: float, min_scatter: float, svml: bool,
+) -> NDArray[np.bool_]:  # fmt: skip
+    """``(N,)``: for each history ``points[starts[i] : starts[i] + lengths[i]]``, whether
+    it is seen at least ``least`` times, its last ``window`` moves look independent (the
+    back-test), their mean is at least ``min_step`` long, one of them turns at least
+    ``min_turn`` (radians) off the mean's direction and their scatter about the mean
+    exceeds ``min_scatter`` (m^2)."""
+    n = starts.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    two_pi = 2 * np.pi
+    for i in range(n):
+        t = lengths[i]
+        if t < least:
+            continue
+        lo = starts[i] + max(0, t - (window + 1))
+        k = starts[i] + t - lo - 1  # moves
+        mv = np.empty((2, k))
+        for j in range(k):
+            mv[0, j] = points[lo + j + 1, 0] - points[lo + j, 0]
+            mv[1, j] = points[lo + j + 1, 1] - points[lo + j, 1]
+        # the back-test: eq (1) against the mean of the moves before
+        e1 = np.empty(k - 1)
+        ed = np.empty(k - 1)
+        c0, c1 = mv[0, 0], mv[1, 0]
+        for j in range(1, k):
+            a0 = mv[0, j] - mv[0, j - 1]
+            a1 = mv[1, j] - mv[1, j - 1]
+            e1[j - 1] = 0.0 + a0 * a0 + a1 * a1
+            p0, p1 = c0 / float(j), c1 / float(j)
+            d0, d1 = mv[0, j] - p0, mv[1, j] - p1
+            ed[j - 1] = 0.0 + d0 * d0 + d1 * d1
+            c0, c1 = c0 + mv[0, j], c1 + mv[1, j]
+        independent = row_sum(ed, 0, k - 1) / (k - 1) < row_sum(e1, 0, k - 1) / (k - 1)
+        if not independent:
+            continue
+        m0, m1 = mv[0, 0], mv[1, 0]
+        for j in range(1, k):
+            m0 += mv[0, j]
+            m1 += mv[1, j]
+        m0, m1 = m0 / k, m1 / k
+        if not np.hypot(m0, m1) >= min_step:
+            continue
+        ref = np.empty(1)
+        atan2_into(ref, np.array([m1]), np.array([m0]), 1, svml)
+        ang = np.empty(k)
+        atan2_into(ang, mv[1], mv[0], k, svml)
+        turn = -np.inf
+        sq = np.empty(k)
+        for j in range(k):
+            w = abs((ang[j] - ref[0] + np.pi) % two_pi - np.pi)
+            if w > turn:
+                turn = w
+            d0, d1 = mv[0, j] - m0, mv[1, j] - m1
+            sq[j] = 0.0 + d0 * d0 + d1 * d1
+        out[i] = turn >= min_turn and row_sum(sq, 0, k) / k > min_scatter
+    return out
