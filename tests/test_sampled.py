@@ -289,3 +289,36 @@ def test_with_walls_the_mpc_never_takes_a_first_step_into_one() -> None:
     u = p.command(state, np.array([0.7, 1.0]), [np.array([[0.0, 1.5], [0.0, 1.45]])], 0.25)
     path = model.positions(state, u, 0.25, 8)
     assert float(walls.path_clearance(path)) >= 0.25 + p.margin - 1e-9
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 15), noise=st.sampled_from([0.0, 0.05]),
+       jitter=st.sampled_from([0.0, 0.02, 0.3]), window=st.sampled_from([3, 20]))
+def test_compiled_future_laws_are_the_numpy_formulas(seed, n, noise, jitter, window):
+    """The futures' laws, compiled, are those of the numpy formulas (_less_noise, then
+    _polar_laws, history by history), bit for bit."""
+    from probavoid._vecmath import SVML
+    from probavoid.planners._obstacles_jit import future_laws
+    from probavoid.planners.sampled import _less_noise, _polar_laws
+
+    rng = np.random.default_rng(seed)
+    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * jitter, axis=0)
+             for _ in range(n)]  # fmt: skip
+    lengths = np.array([h.shape[0] for h in hists], dtype=np.intp)
+    points = np.concatenate(hists) if n else np.zeros((0, 2))
+    pos, kind, law = future_laws(points, np.cumsum(lengths) - lengths, lengths, window, noise,
+                                 SVML)  # fmt: skip
+    for i, h in enumerate(hists):
+        recent = h[-(window + 1):]
+        k = recent.shape[0] - 1
+        assert kind[i] == min(k, 2)
+        assert np.array_equal(pos[i], recent[-1])
+        if k == 1:
+            seen = recent[1] - recent[0]
+            want = np.array([*seen, np.hypot(*seen) / 2, 0.0, 0.0])
+        elif k >= 2:
+            want = _polar_laws(_less_noise(np.diff(recent, axis=0)[None], noise))[0]
+        else:
+            want = np.zeros(5)
+        assert np.array_equal(law[i], want)

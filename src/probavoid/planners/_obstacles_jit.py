@@ -79,3 +79,86 @@ def erratic_movers(
             sq[j] = 0.0 + d0 * d0 + d1 * d1
         out[i] = turn >= min_turn and row_sum(sq, 0, k) / k > min_scatter
     return out
+
+
+@njit(cache=True, inline="always")
+def _max(a: float, b: float) -> float:
+    """``numpy.maximum`` of two floats (``a`` when they tie, NaN first)."""
+    return a if (a >= b or a != a) else b
+
+
+@njit(cache=True, inline="always")
+def _min(a: float, b: float) -> float:
+    """``numpy.minimum`` of two floats (``a`` when they tie, NaN first)."""
+    return a if (a <= b or a != a) else b
+
+
+@njit(cache=True)
+def future_laws(
+    points: FloatArray, starts: NDArray[np.intp], lengths: NDArray[np.intp], window: int,
+    sigma: float, svml: bool,
+) -> tuple[FloatArray, NDArray[np.int8], FloatArray]:  # fmt: skip
+    """The sampled MPC's laws of each obstacle's future moves
+    (:meth:`probavoid.planners.sampled.SampledPlanner.futures`): positions ``(N, 2)``,
+    kinds ``(N,)`` (moves seen: 0, 1, or 2 and more) and laws ``(N, 5)`` from each
+    history's last ``window`` moves, measurement noise ``sigma`` (metres) taken out of
+    them first (``_less_noise``, then ``_polar_laws``)."""
+    n = starts.shape[0]
+    pos = np.empty((n, 2))
+    kind = np.empty(n, dtype=np.int8)
+    law = np.zeros((n, 5))
+    two_pi = 2 * np.pi
+    for i in range(n):
+        t = lengths[i]
+        end = starts[i] + t
+        lo = starts[i] + max(0, t - (window + 1))
+        pos[i, 0], pos[i, 1] = points[end - 1, 0], points[end - 1, 1]
+        k = end - lo - 1
+        kind[i] = min(k, 2)
+        if k == 0:
+            continue
+        if k == 1:
+            s0 = points[lo + 1, 0] - points[lo, 0]
+            s1 = points[lo + 1, 1] - points[lo, 1]
+            law[i, 0], law[i, 1] = s0, s1
+            law[i, 2] = np.hypot(s0, s1) / (k + 1)
+            continue
+        seen = np.empty((2, k))
+        for j in range(k):
+            seen[0, j] = points[lo + j + 1, 0] - points[lo + j, 0]
+            seen[1, j] = points[lo + j + 1, 1] - points[lo + j, 1]
+        if sigma != 0:  # _less_noise
+            m0, m1 = seen[0, 0], seen[1, 0]
+            for j in range(1, k):
+                m0 += seen[0, j]
+                m1 += seen[1, j]
+            m0, m1 = m0 / k, m1 / k
+            sq = np.empty(k)
+            for j in range(k):
+                d0, d1 = seen[0, j] - m0, seen[1, j] - m1
+                sq[j] = 0.0 + d0 * d0 + d1 * d1
+            scatter = row_sum(sq, 0, k) / k
+            keep = np.sqrt(_max(0.0, 1.0 - 4.0 * sigma**2 / _max(scatter, 1e-300)))
+            for j in range(k):
+                seen[0, j] = m0 + (seen[0, j] - m0) * keep
+                seen[1, j] = m1 + (seen[1, j] - m1) * keep
+        # _polar_laws
+        tx, ty = seen[0, 0], seen[1, 0]
+        for j in range(1, k):
+            tx += seen[0, j]
+            ty += seen[1, j]
+        ref = np.arctan2(ty, tx) if np.hypot(tx, ty) > 1e-12 else 0.0
+        ang = np.empty(k)
+        atan2_into(ang, seen[1], seen[0], k, svml)
+        lo_s = hi_s = np.hypot(seen[0, 0], seen[1, 0])
+        lo_h = hi_h = (ang[0] - ref + np.pi) % two_pi - np.pi
+        for j in range(1, k):
+            sp = np.hypot(seen[0, j], seen[1, j])
+            rel = (ang[j] - ref + np.pi) % two_pi - np.pi
+            lo_s, hi_s = _min(lo_s, sp), _max(hi_s, sp)
+            lo_h, hi_h = _min(lo_h, rel), _max(hi_h, rel)
+        ws, wh = (hi_s - lo_s) / (k - 1), (hi_h - lo_h) / (k - 1)
+        law[i, 0] = ref
+        law[i, 1], law[i, 2] = _max(lo_s - ws, 0.0), hi_s + ws
+        law[i, 3], law[i, 4] = _max(lo_h - wh, -np.pi), _min(hi_h + wh, np.pi)
+    return pos, kind, law

@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probavoid._checks import positive, positive_int, positive_list
-from probavoid.planners.base import EpisodeInfo, Planner, group_histories, register_planner
+from probavoid.planners.base import EpisodeInfo, Planner, register_planner
 from probavoid.planners.lookahead import (
     command_inputs,
     command_rollouts,
@@ -231,7 +231,8 @@ def _polar_laws(seen: FloatArray) -> FloatArray:
     direction seen) and the ranges the future speeds and headings (relative to it) are
     drawn from, uniformly: between the least and the greatest seen, each widened by
     ``range / (k - 1)`` at both ends (the unbiased estimate of a uniform law's support),
-    speeds at least 0, headings within a half turn."""
+    speeds at least 0, headings within a half turn. (The planner computes these two formulas
+    compiled, :func:`probavoid.planners._obstacles_jit.future_laws`, tested against them.)"""
     k = seen.shape[1]
     speed = np.hypot(seen[..., 0], seen[..., 1])
     total = seen.sum(axis=1)
@@ -371,23 +372,19 @@ class SampledPlanner(Planner):
         Vectorised over obstacles; the draws are those of one obstacle after another (a
         uniform pair per future step, or a Gaussian for an obstacle with one move seen),
         so the futures depend on the seed and the obstacles' order only."""
-        m, h, n = self.n_futures, self.steps(dt), len(histories)
-        pos = np.empty((n, 2))
-        kind = np.empty(n, dtype=np.int8)  # moves seen: 0, 1, or 2 and more
-        law = np.zeros((n, 5))  # kind 2: ref, low/high speed, low/high heading; kind 1: move, scale
-        for idx, stacked in group_histories([h[-(self.window + 1) :] for h in histories]):
-            pos[idx] = stacked[:, -1]
-            k = stacked.shape[1] - 1
-            kind[idx] = min(k, 2)
-            if k == 1:
-                seen = stacked[:, 1] - stacked[:, 0]
-                law[idx, :2] = seen
-                law[idx, 2] = np.hypot(seen[:, 0], seen[:, 1]) / (k + 1)
-            elif k >= 2:
-                law[idx] = _polar_laws(_less_noise(np.diff(stacked, axis=1),
-                                                   self.info.position_noise))  # fmt: skip
+        from probavoid._vecmath import SVML
         from probavoid.planners import _hits
+        from probavoid.planners._obstacles_jit import future_laws
 
+        m, h, n = self.n_futures, self.steps(dt), len(histories)
+        lengths = np.array([x.shape[0] for x in histories], dtype=np.intp)
+        starts = np.cumsum(lengths) - lengths
+        points = np.concatenate(histories) if n else np.zeros((0, 2))
+        # kind: moves seen, 0, 1, or 2 and more; law: for 2 and more the reference
+        # heading, low/high speed, low/high heading, for 1 the move and its scale.
+        pos, kind, law = future_laws(np.ascontiguousarray(points, dtype=np.float64), starts,
+                                     lengths, int(self.window),
+                                     float(self.info.position_noise), SVML)  # fmt: skip
         u = np.zeros((n, 2, m, h))
         slot = np.cumsum(kind == 1) - 1
         jitter = np.empty((int(slot[-1]) + 1 if n else 0, m, h, 2))
