@@ -322,3 +322,44 @@ def test_compiled_future_laws_are_the_numpy_formulas(seed, n, noise, jitter, win
         else:
             want = np.zeros(5)
         assert np.array_equal(law[i], want)
+
+
+def _numpy_reach(model, histories, dt):
+    """ReachModel in numpy (as it was before it was compiled): the reference."""
+    from probavoid.planners.base import group_histories
+
+    n = len(histories)
+    pos, top = np.empty((n, 2)), np.empty(n)
+    disc_c, disc_r = np.zeros((n, 2)), np.empty(n)
+    for idx, stacked in group_histories(histories):
+        pos[idx] = stacked[:, -1]
+        if stacked.shape[1] >= 2:
+            moves = np.diff(stacked, axis=1)
+            top[idx] = np.hypot(*moves.T).max(axis=0)
+            disc_r[idx] = top[idx]
+            if moves.shape[1] >= 3:
+                recent = moves[:, -model.window:]
+                mean = recent.mean(axis=1)
+                dev = np.hypot(*(recent - mean[:, None]).T).max(axis=0)
+                disc_c[idx] = mean
+                disc_r[idx] = np.maximum(dev, model.floor * top[idx])
+        else:
+            top[idx] = model.unknown_speed * dt / (1.0 + model.margin)
+            disc_r[idx] = top[idx]
+    top = np.maximum(top, model.min_speed * dt) * (1.0 + model.margin)
+    return pos, top, disc_c, disc_r * (1.0 + model.margin)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 15), window=st.sampled_from([1, 3, 8]),
+       jitter=st.sampled_from([0.0, 0.02, 0.3]))
+def test_compiled_reach_discs_are_numpys(seed, n, window, jitter):
+    from probavoid.planners.obstacles import ReachModel
+
+    rng = np.random.default_rng(seed)
+    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * jitter, axis=0)
+             for _ in range(n)]  # fmt: skip
+    model = ReachModel(window=window)
+    for got, want in zip(model(hists, 0.25), _numpy_reach(model, hists, 0.25), strict=True):
+        assert np.array_equal(got, want)

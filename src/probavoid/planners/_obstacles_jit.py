@@ -162,3 +162,53 @@ def future_laws(
         law[i, 1], law[i, 2] = _max(lo_s - ws, 0.0), hi_s + ws
         law[i, 3], law[i, 4] = _max(lo_h - wh, -np.pi), _min(hi_h + wh, np.pi)
     return pos, kind, law
+
+
+@njit(cache=True)
+def reach_discs(
+    points: FloatArray, starts: NDArray[np.intp], lengths: NDArray[np.intp], window: int,
+    floor: float, unknown_step: float, min_step: float, grow: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """:class:`probavoid.planners.obstacles.ReachModel` on every history at once: positions
+    ``(N, 2)``, fastest moves ``(N,)`` and the reach discs' offsets ``(N, 2)`` and radii
+    ``(N,)``. ``unknown_step``: ``unknown_speed dt / (1 + margin)``; ``min_step``:
+    ``min_speed dt``; ``grow``: ``1 + margin``."""
+    n = starts.shape[0]
+    pos = np.empty((n, 2))
+    top = np.empty(n)
+    disc_c = np.zeros((n, 2))
+    disc_r = np.empty(n)
+    for i in range(n):
+        lo, t = starts[i], lengths[i]
+        end = lo + t
+        pos[i, 0], pos[i, 1] = points[end - 1, 0], points[end - 1, 1]
+        if t < 2:
+            top[i] = unknown_step
+            disc_r[i] = top[i]
+        else:
+            k = t - 1
+            fastest = -np.inf
+            for j in range(k):
+                s = np.hypot(points[lo + j + 1, 0] - points[lo + j, 0],
+                             points[lo + j + 1, 1] - points[lo + j, 1])  # fmt: skip
+                fastest = s if s > fastest else fastest
+            top[i] = fastest
+            disc_r[i] = fastest
+            if k >= 3:
+                first = max(0, k - window) if window > 0 else 0  # the last `window` moves
+                m0 = points[lo + first + 1, 0] - points[lo + first, 0]
+                m1 = points[lo + first + 1, 1] - points[lo + first, 1]
+                for j in range(first + 1, k):
+                    m0 += points[lo + j + 1, 0] - points[lo + j, 0]
+                    m1 += points[lo + j + 1, 1] - points[lo + j, 1]
+                m0, m1 = m0 / (k - first), m1 / (k - first)
+                dev = -np.inf
+                for j in range(first, k):
+                    d = np.hypot((points[lo + j + 1, 0] - points[lo + j, 0]) - m0,
+                                 (points[lo + j + 1, 1] - points[lo + j, 1]) - m1)  # fmt: skip
+                    dev = d if d > dev else dev
+                disc_c[i, 0], disc_c[i, 1] = m0, m1
+                disc_r[i] = _max(dev, floor * fastest)
+        top[i] = _max(top[i], min_step) * grow
+        disc_r[i] = disc_r[i] * grow
+    return pos, top, disc_c, disc_r

@@ -5,16 +5,16 @@ reach of an obstacle's next move, and the back-test that tells a walker whose mo
 follow on from each other (eq (1) predicts it) from one whose moves look independent (the
 mean of its past moves predicts it better).
 
-Histories are grouped by length (:func:`probavoid.planners.base.group_histories`), so each
-function works on ``(n, T, 2)`` stacks, oldest position first.
+:func:`looks_independent` works on ``(n, T, 2)`` stacks of histories of one length
+(:func:`probavoid.planners.base.group_histories`), oldest position first;
+:class:`ReachModel` on a list of them, compiled
+(:func:`probavoid.planners._obstacles_jit.reach_discs`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-
-from probavoid.planners.base import group_histories
 
 __all__ = ["ReachModel", "looks_independent"]
 
@@ -77,26 +77,13 @@ class ReachModel:
         """Current positions ``(N, 2)``, the fastest observed move ``(N,)`` (metres, with
         ``min_speed`` and ``margin``), and the one-step reach disc: its offset from the
         position ``(N, 2)`` and its radius ``(N,)``, metres."""
-        n = len(histories)
-        pos = np.empty((n, 2))
-        top = np.empty(n)
-        disc_c = np.zeros((n, 2))
-        disc_r = np.empty(n)
-        for idx, stacked in group_histories(histories):
-            pos[idx] = stacked[:, -1]
-            if stacked.shape[1] >= 2:
-                moves = np.diff(stacked, axis=1)
-                top[idx] = np.hypot(*moves.T).max(axis=0)
-                disc_r[idx] = top[idx]
-                if moves.shape[1] >= 3:
-                    recent = moves[:, -self.window :]
-                    mean = recent.mean(axis=1)
-                    dev = np.hypot(*(recent - mean[:, None]).T).max(axis=0)
-                    disc_c[idx] = mean
-                    disc_r[idx] = np.maximum(dev, self.floor * top[idx])
-            else:
-                top[idx] = self.unknown_speed * dt / (1.0 + self.margin)
-                disc_r[idx] = top[idx]
-        top = np.maximum(top, self.min_speed * dt) * (1.0 + self.margin)
-        disc_r = disc_r * (1.0 + self.margin)
+        from probavoid.planners._obstacles_jit import reach_discs
+
+        lengths = np.array([h.shape[0] for h in histories], dtype=np.intp)
+        points = np.concatenate(histories) if histories else np.zeros((0, 2))
+        pos, top, disc_c, disc_r = reach_discs(
+            np.ascontiguousarray(points, dtype=np.float64), np.cumsum(lengths) - lengths,
+            lengths, int(self.window), float(self.floor),
+            self.unknown_speed * dt / (1.0 + self.margin), self.min_speed * dt,
+            1.0 + self.margin)  # fmt: skip
         return pos, top, disc_c, disc_r
