@@ -535,6 +535,10 @@ def _numpy_erratic_movers(p, histories, dt):
 def test_compiled_erratic_movers_are_numpys(seed, n, noise, jitter):
     """The compiled erratic-mover test answers as the numpy one, walker by walker, for
     histories of every length, smooth walkers, erratic ones and standing ones."""
+    from probavoid._vecmath import EXACT
+
+    if not EXACT:
+        pytest.skip("this numpy's arctan2 is neither SVML's nor the C library's")
     rng = np.random.default_rng(seed)
     p = PredictivePlanner()
     p.reset(EpisodeInfo(dt=0.25, speed=1.0, robot_radius=0.3, obstacle_radius=0.3,

@@ -297,7 +297,7 @@ def test_with_walls_the_mpc_never_takes_a_first_step_into_one() -> None:
 def test_compiled_future_laws_are_the_numpy_formulas(seed, n, noise, jitter, window):
     """The futures' laws, compiled, are those of the numpy formulas (_less_noise, then
     _polar_laws, history by history), bit for bit."""
-    from probavoid._vecmath import SVML
+    from probavoid._vecmath import EXACT, SVML
     from probavoid.planners._obstacles_jit import future_laws
     from probavoid.planners.sampled import _less_noise, _polar_laws
 
@@ -321,7 +321,10 @@ def test_compiled_future_laws_are_the_numpy_formulas(seed, n, noise, jitter, win
             want = _polar_laws(_less_noise(np.diff(recent, axis=0)[None], noise))[0]
         else:
             want = np.zeros(5)
-        assert np.array_equal(law[i], want)
+        if EXACT:  # numpy's arctan2 reproduced (here)
+            assert np.array_equal(law[i], want)
+        else:
+            np.testing.assert_allclose(law[i], want, rtol=1e-12, atol=1e-12)
 
 
 def _numpy_reach(model, histories, dt):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -10,8 +11,11 @@ from hypothesis.extra.numpy import arrays
 from probavoid import _vecmath as vm
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+exact = pytest.mark.skipif(not vm.EXACT, reason="this numpy's arctan2 / power are neither "
+                           "SVML's nor the C library's")
 
 
+@exact
 @settings(max_examples=200, deadline=None)
 @given(arrays(np.float64, st.integers(0, 40), elements=finite),
        arrays(np.float64, st.integers(0, 40), elements=finite))
@@ -22,6 +26,7 @@ def test_atan2_is_numpys(y, x):
     assert np.array_equal(out, np.arctan2(y[:n], x[:n]))
 
 
+@exact
 @settings(max_examples=200, deadline=None)
 @given(arrays(np.float64, st.integers(0, 40), elements=st.floats(0.0, 1e6)),
        arrays(np.float64, st.integers(0, 40), elements=st.floats(-6.0, 6.0)))
@@ -33,6 +38,7 @@ def test_power_is_numpys(x, p):
         assert np.array_equal(out, np.power(x[:n], p[:n]))
 
 
+@exact
 def test_many_values_and_the_chosen_routine():
     """A million values across magnitudes, every quadrant; and the routine chosen is the
     one numpy's dispatch table names, on this machine."""

@@ -163,17 +163,18 @@ def _probe(svml: bool) -> bool:
                 and np.array_equal(got_p, np.power(base, expo)))  # fmt: skip
 
 
-def _choose() -> bool:
+def _choose() -> tuple[bool, bool]:
     want = _HAVE_SVML and _numpy_dispatch_svml()
     order = (want, not want) if _HAVE_SVML else (False,)
     for svml in order:
         if _probe(svml):
-            return svml
-    return want
+            return svml, True
+    return want, False
 
 
-#: Whether the kernels call SVML (numpy does, on this CPU). If neither choice reproduces
-#: numpy on the probe set, the dispatch table's choice (the kernels are then within an ulp).
-SVML: bool = _choose()
+#: Whether the kernels call SVML (numpy does, on this CPU); :data:`EXACT`: whether that
+#: reproduces numpy on the probe set. If neither choice does (a numpy with other routines),
+#: the dispatch table's choice, and the kernels' numbers are numpy's within an ulp or so.
+SVML, EXACT = _choose()
 
-__all__ = ["SVML", "atan2_into", "power_into"]
+__all__ = ["EXACT", "SVML", "atan2_into", "power_into"]
