@@ -745,7 +745,7 @@ class PredictivePlanner(Planner):
             self._best = dist_goal
         if self._handed_off(x, goal, histories, dt):
             assert self._mpc is not None
-            command = self._mpc.command(state, goal, histories, dt)
+            command = self._mpc.model_command(model, state, goal, histories, dt)
             self.steps += 1
             self._prev_step = np.array(model.step(state, command, dt)[:2] - x, dtype=np.float64)
             return np.array(command, dtype=np.float64)

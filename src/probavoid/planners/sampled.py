@@ -463,6 +463,14 @@ class SampledPlanner(Planner):
         if model is None:
             return super().command(state, goal, histories, dt)
         s, g, hist, step_dt = command_inputs(state, goal, histories, dt, self.info.dt)
+        return self.model_command(model, s, g, hist, step_dt)
+
+    def model_command(
+        self, model: RobotModel, s: FloatArray, g: FloatArray, hist: list[FloatArray],
+        step_dt: float,
+    ) -> FloatArray:  # fmt: skip
+        """:meth:`command` on inputs already checked (as :func:`command_inputs` returns
+        them): ``predictive`` hands its steps over so."""
         turns = self.headings // 2 + 1
         first, plans = model_plans(model, s, g, self.steps(step_dt), turns, self.holds, step_dt)
         # model_plans' layout: each lattice command once per hold, then the tracking law.
