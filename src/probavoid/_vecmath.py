@@ -165,7 +165,8 @@ def _probe(svml: bool) -> bool:
 
 def _choose() -> tuple[bool, bool]:
     want = _HAVE_SVML and _numpy_dispatch_svml()
-    order = (want, not want) if _HAVE_SVML else (False,)
+    # SVML's routines need AVX-512: tried only where numpy's dispatch table runs them.
+    order = (True, False) if want else (False,)
     for svml in order:
         if _probe(svml):
             return svml, True
