@@ -551,3 +551,21 @@ def test_compiled_erratic_movers_are_numpys(seed, n, noise, jitter):
         histories.append(np.cumsum(moves, axis=0) + rng.uniform(-3, 3, 2))
     got = p.erratic_movers(histories, 0.25)
     assert np.array_equal(got, _numpy_erratic_movers(p, histories, 0.25))
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), c=st.integers(1, 30), n=st.integers(1, 12),
+       s=st.integers(1, 21), need=st.sampled_from([0.0, 0.65]))
+def test_compiled_sweep_violation_is_numpys(seed, c, n, s, need):
+    """The first-step safety check of a robot model's candidates, compiled, gives the
+    numpy formula's numbers exactly (clear, grazing and overlapping reach discs)."""
+    from probavoid.planners._field_jit import sweep_violation
+
+    rng = np.random.default_rng(seed)
+    sweep = rng.uniform(-2, 2, (c, s + 1, 2))
+    pos, disc_c = rng.uniform(-2, 2, (n, 2)), rng.normal(size=(n, 2)) * 0.2
+    disc_r = rng.uniform(0, 0.5, n)
+    ts = np.arange(s + 1, dtype=np.float64) / s
+    rel = sweep[:, None] - (pos[:, None, :] + ts[None, :, None] * disc_c[:, None, :])
+    want = PredictivePlanner._violation(np.hypot(rel[..., 0], rel[..., 1]), ts, disc_r, need)
+    assert np.array_equal(sweep_violation(sweep, pos, disc_c, ts, disc_r, need), want)

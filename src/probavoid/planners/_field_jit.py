@@ -150,3 +150,34 @@ def region_repulsion(
             best[o] = top
         out[c] = row_sum(best, 0, n_o)
     return out
+
+
+@njit(cache=True)
+def sweep_violation(
+    sweep: FloatArray, pos: FloatArray, disc_c: FloatArray, ts: FloatArray,
+    disc_r: FloatArray, need: float,
+) -> FloatArray:  # fmt: skip
+    """``(C,)``: the first-step safety violation of a robot model's candidates
+    (``PredictivePlanner._violation`` of their swept distances): for each candidate's
+    points ``sweep (C, S + 1, 2)`` at the fractions ``ts (S + 1,)`` of the step and each
+    obstacle's reach disc (centre ``pos + ts disc_c``, radius ``ts disc_r``), the
+    shortfall of the least clearance against ``need``, per ``need``, summed over the
+    obstacles (as numpy sums a row)."""
+    n_c, n_s = sweep.shape[0], sweep.shape[1]
+    n_o = pos.shape[0]
+    out = np.empty(n_c)
+    short = np.empty(n_o)
+    scale = need if need >= 1e-9 else 1e-9
+    for c in range(n_c):
+        for o in range(n_o):
+            worst = np.inf
+            for s in range(n_s):
+                r0 = sweep[c, s, 0] - (pos[o, 0] + ts[s] * disc_c[o, 0])
+                r1 = sweep[c, s, 1] - (pos[o, 1] + ts[s] * disc_c[o, 1])
+                gap = np.hypot(r0, r1) - ts[s] * disc_r[o]
+                if gap < worst or s == 0:
+                    worst = gap
+            v = (need - worst) / scale
+            short[o] = v if (v >= 0.0 or v != v) else 0.0
+        out[c] = row_sum(short, 0, n_o)
+    return out

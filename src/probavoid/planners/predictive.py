@@ -772,9 +772,12 @@ class PredictivePlanner(Planner):
                                          arrived(sampled, goal, self.info.robot_radius))
             cost = cost + self.gain * rep
             if self.safety:
+                from probavoid.planners._field_jit import sweep_violation
+
                 ts = np.arange(sweep.shape[1], dtype=np.float64) / (sweep.shape[1] - 1)
-                rel = sweep[:, None] - (pos[:, None, :] + ts[None, :, None] * disc_c[:, None, :])
-                viol = self._violation(np.hypot(rel[..., 0], rel[..., 1]), ts, disc_r, self._need())
+                viol = sweep_violation(np.ascontiguousarray(sweep), np.ascontiguousarray(pos),
+                                       np.ascontiguousarray(disc_c), ts,
+                                       np.ascontiguousarray(disc_r), float(self._need()))
                 cost = cost + np.where(viol > 0, _VIOLATION * (1.0 + viol), 0.0)
         if self.ground_weight > 0:
             lost = np.maximum(np.hypot(*(x + delta - goal).T) - self._best - self.ground_m, 0.0)
