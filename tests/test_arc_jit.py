@@ -50,3 +50,22 @@ def test_unicycle_rollouts_equal_the_numpy_path(seed, c, steps, a_max, alpha_max
     turn = (a[..., 2] - b[..., 2] + np.pi) % (2 * np.pi) - np.pi
     np.testing.assert_allclose(turn, 0.0, atol=1e-9)
     np.testing.assert_allclose(a[..., [0, 1, 3, 4]], b[..., [0, 1, 3, 4]], rtol=0, atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), c=st.integers(1, 40), samples=st.integers(1, 20),
+       dt=st.sampled_from([0.1, 0.25, 1.0]))
+def test_first_step_paths_equal_the_numpy_path(seed, c, samples, dt):
+    """A unicycle's first-step points, compiled, against the models' numpy arcs."""
+    from probavoid.planners.lookahead import first_step_path
+
+    rng = np.random.default_rng(seed)
+    fast, plain = Unicycle(v_max=1.0, w_max=1.05), _NumpyUnicycle(v_max=1.0, w_max=1.05)
+    state = np.array([*rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi), 0.5, 0.1])
+    first = np.column_stack([rng.uniform(-0.5, 1.0, c), rng.uniform(-1.05, 1.05, c)])
+    first[0] = (0.7, 0.0)  # straight
+    a = first_step_path(fast, state, first, dt, samples)
+    b = first_step_path(plain, state, first, dt, samples)
+    assert a.shape == b.shape
+    if not np.array_equal(a, b):  # bit for bit where numba's sin and cos are numpy's (here)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)

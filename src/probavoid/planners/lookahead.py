@@ -35,6 +35,7 @@ Shapes: candidates ``C`` first, then steps; a state is ``(5,) = [x, y, theta, v,
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -164,6 +165,18 @@ def first_step_path(
     """``(C, S + 1, 2)``: points along each first step, at equal fractions of it, exact on the
     path; ``S`` is at least ``samples`` and keeps the chords within 1 mm of an arc
     (:func:`probavoid.robot.chord_samples`)."""
+    if type(model) is Unicycle and state.shape == (STATE_SIZE,):  # compiled, the same numbers
+        from probavoid.robot._arc_jit import arc_points, chord_need
+        from probavoid.robot.models import _MAX_CHORDS
+
+        u = np.ascontiguousarray(first, dtype=np.float64)
+        need = chord_need(u, float(dt), 1e-3)
+        if not need <= _MAX_CHORDS:
+            raise ValueError(f"tolerance: 0.001 m needs more than {_MAX_CHORDS} chords "
+                             "for this step")
+        s = max(int(samples), max(1, math.ceil(need)) if u.shape[0] else 1)
+        x = np.ascontiguousarray(state, dtype=np.float64)
+        return np.asarray(arc_points(x, u, float(dt), s))
     s = max(int(samples), chord_samples(model, first, dt))
     return np.asarray(model.positions(state, first, dt, s), dtype=np.float64)
 

@@ -110,3 +110,40 @@ def unicycle_rollouts(
     for k in range(steps):
         atan2_into(phi, dxy[1], dxy[0], c, svml)
         unicycle_step(out, k, first, hold, phi, target, dt, limits, dxy)
+
+
+@njit(cache=True)
+def chord_need(first: FloatArray, dt: float, tol: float) -> float:
+    """The most chords any command of ``first (C, 2)`` needs over a step, before
+    rounding up (:func:`probavoid.robot.models.chord_samples_each` of a unicycle): 0 for
+    none."""
+    need = 0.0
+    for i in range(first.shape[0]):
+        speed, angle = abs(first[i, 0]), abs(first[i, 1]) * dt
+        a = math.sqrt(speed * angle * dt / (8.0 * tol))
+        b = angle / np.pi
+        n = a if (a >= b or a != a) else b
+        need = n if n > need else need
+    return need
+
+
+@njit(cache=True)
+def arc_points(state: FloatArray, first: FloatArray, dt: float, samples: int) -> FloatArray:
+    """``(C, samples + 1, 2)``: the positions along each arc of ``first (C, 2)`` from
+    ``state (5,)`` at the fractions ``0, 1/samples, ..., 1`` of the step
+    (:func:`probavoid.robot.kinematics.arc_positions`, the same operations in the same
+    order)."""
+    c = first.shape[0]
+    out = np.empty((c, samples + 1, 2))
+    x, y, theta = state[0], state[1], state[2]
+    for j in range(samples + 1):
+        t = (j / samples) * dt
+        for i in range(c):
+            v, w = first[i, 0], first[i, 1]
+            half = 0.5 * w * t
+            sc = np.sin(half) / half if half != 0 else 1.0
+            chord = v * t * sc
+            heading = theta + half
+            out[i, j, 0] = x + chord * np.cos(heading)
+            out[i, j, 1] = y + chord * np.sin(heading)
+    return out
