@@ -215,6 +215,9 @@ def test_node_drives_the_robot_to_its_goal_through_garbage(router):
                          "attachment"}
     assert dropped == sent  # every bad sample counted, under its kind
     assert summary["commands"] >= summary["odom_sent"] - 2 > 0
+    # the warmed-up node is frozen out of the garbage collector's scans (a full collection
+    # of it took 70-80 ms, a late command)
+    assert summary["node"]["gc_frozen"] > 0
 
     # what any Zenoh subscriber on the router saw: rmw_zenoh's key, attachment and CDR
     twist_key = f"0/cmd_vel/geometry_msgs::msg::dds_::Twist_/{m.type_hash(m.TWIST_TYPE)}"

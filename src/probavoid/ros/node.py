@@ -84,6 +84,8 @@ class NodeStats:
     latencies: list[float] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
+        import gc
+
         return {
             "received": dict(self.received),
             "dropped": dict(self.dropped),
@@ -94,6 +96,10 @@ class NodeStats:
             "goals_reached": self.reached,
             "markers": self.markers,
             "node_latency_ms": latency_summary(self.latencies),
+            # the process's garbage collector: objects frozen out of its scans (RosNode.start),
+            # full collections so far
+            "gc_frozen": gc.get_freeze_count(),
+            "gc_full_collections": int(gc.get_stats()[2]["collections"]),
         }
 
 
@@ -349,11 +355,21 @@ class RosNode:
     def stats(self) -> NodeStats:
         return self.controller.stats
 
-    def start(self) -> None:
+    def start(self, *, freeze_gc: bool = False) -> None:
+        """Warm the planner up, open the session, declare the node (its liveliness tokens
+        last). ``freeze_gc``: then collect the garbage once and freeze every object alive
+        into the collector's permanent generation (:func:`gc.freeze`), process-wide — what
+        :func:`run` does. A full collection of the warmed-up node took 71–80 ms (131,000
+        objects), long enough to make a command late; after the freeze one takes ~0 ms."""
         import zenoh
 
         c = self.config
         self.controller.warm_up()
+        if freeze_gc:
+            import gc
+
+            gc.collect()
+            gc.freeze()
         z = c.zenoh
         self._session = zenoh.open(wire.session_config(z.connect, z.listen, mode=z.mode,
                                                        tls=z.tls or None))
@@ -503,7 +519,7 @@ def run(config: NodeConfig, *, seconds: float | None = None,
     old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = RosNode(config)
     try:
-        node.start()
+        node.start(freeze_gc=True)
         stop.wait(timeout=seconds)
     finally:
         node.stop()
