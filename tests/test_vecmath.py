@@ -53,3 +53,19 @@ def test_many_values_and_the_chosen_routine():
     vm.power_into(out, base, expo, n, vm.SVML)
     assert np.array_equal(out, np.power(base, expo))
     assert vm.SVML == (vm._HAVE_SVML and vm._numpy_dispatch_svml())
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.integers(0, 600), elements=st.floats(-1e6, 1e6)))
+def test_row_sum_is_numpys_pairwise_sum(a):
+    """numpy's sum of a row, bit for bit, below and above its 8- and 128-element blocks."""
+    assert vm.row_sum(a, 0, a.size) == a.sum()
+    if a.size > 3:
+        assert vm.row_sum(a, 2, a.size - 3) == a[2:-1].sum()
+
+
+@given(finite, finite)
+def test_scalar_maximum_minimum_clip_are_numpys(a, b):
+    assert vm.maximum(a, b) == np.maximum(a, b) and vm.minimum(a, b) == np.minimum(a, b)
+    lo, hi = min(a, b), max(a, b)
+    assert vm.clip(a * 0.5, lo, hi) == np.clip(a * 0.5, lo, hi)

@@ -11,6 +11,9 @@ library where it does not.
 Which one numpy uses is read from its dispatch table
 (:func:`numpy.lib.introspect.opt_func_info`) and checked on a probe set at import:
 :data:`SVML` is the flag the kernels are called with.
+
+Also here, for the kernels: numpy's ``maximum``, ``minimum`` and ``clip`` of two floats (its
+handling of ties and NaN) and :func:`row_sum`, numpy's pairwise summation of a row.
 """
 
 from __future__ import annotations
@@ -178,4 +181,90 @@ def _choose() -> tuple[bool, bool]:
 #: the dispatch table's choice, and the kernels' numbers are numpy's within an ulp or so.
 SVML, EXACT = _choose()
 
-__all__ = ["EXACT", "SVML", "atan2_into", "power_into"]
+# --- numpy's semantics for scalars, and its summation order ------------------------------
+
+
+@njit(cache=True, inline="always")
+def maximum(a: float, b: float) -> float:
+    """``numpy.maximum`` of two floats (``a`` when they tie, NaN first)."""
+    return a if (a >= b or a != a) else b
+
+
+@njit(cache=True, inline="always")
+def minimum(a: float, b: float) -> float:
+    """``numpy.minimum`` of two floats (``a`` when they tie, NaN first)."""
+    return a if (a <= b or a != a) else b
+
+
+@njit(cache=True, inline="always")
+def clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip`` of a finite float: numpy's ``max`` then ``min`` (``a > b ? a : b``, then
+    ``a < b ? a : b``, so that the sign of a zero comes out as numpy's)."""
+    m = x if x > lo else lo
+    return m if m < hi else hi
+
+
+@njit(cache=True)
+def _block_sum(a: FloatArray, lo: int, n: int) -> float:
+    """numpy's pairwise sum of ``a[lo:lo + n]``, ``n <= 128``: in order below 8, else in
+    8 running sums combined as a tree, then the rest in order."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def row_sum(a: FloatArray, lo: int, n: int) -> float:
+    """``numpy.sum`` of ``a[lo:lo + n]`` (contiguous): blocks of at most 128 summed
+    pairwise, longer rows halved (at a multiple of 8) and their halves' sums added — numpy's
+    recursion, on a stack (numba's cache cannot hold a recursive function)."""
+    if n <= 128:
+        return _block_sum(a, lo, n)
+    s_lo = np.empty(64, dtype=np.int64)
+    s_n = np.empty(64, dtype=np.int64)
+    phase = np.zeros(64, dtype=np.int64)
+    left = np.empty(64)
+    s_lo[0], s_n[0], top, ret = lo, n, 1, 0.0
+    while top > 0:
+        f = top - 1
+        if s_n[f] <= 128:
+            ret = _block_sum(a, s_lo[f], s_n[f])
+            top -= 1
+            continue
+        half = s_n[f] // 2
+        half -= half % 8
+        if phase[f] == 0:  # the left half first
+            phase[f] = 1
+            s_lo[top], s_n[top], phase[top] = s_lo[f], half, 0
+            top += 1
+        elif phase[f] == 1:  # the left half's sum is in ret: the right half
+            left[f], phase[f] = ret, 2
+            s_lo[top], s_n[top], phase[top] = s_lo[f] + half, s_n[f] - half, 0
+            top += 1
+        else:
+            ret = left[f] + ret
+            top -= 1
+    return ret
+
+
+__all__ = ["EXACT", "SVML", "atan2_into", "clip", "maximum", "minimum", "power_into", "row_sum"]

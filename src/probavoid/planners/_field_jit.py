@@ -19,77 +19,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from probavoid._vecmath import clip, maximum, row_sum
+
 FloatArray = NDArray[np.float64]
-
-
-@njit(cache=True, inline="always")
-def _clip(x: float, lo: float, hi: float) -> float:
-    """``np.clip`` of a finite float (numpy's max, then min)."""
-    m = x if x > lo else lo
-    return m if m < hi else hi
-
-
-@njit(cache=True)
-def _block_sum(a: FloatArray, lo: int, n: int) -> float:
-    """numpy's pairwise sum of ``a[lo:lo + n]``, ``n <= 128``: in order below 8, else in
-    8 running sums combined as a tree, then the rest in order."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[lo + i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    while i < n - (n % 8):
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@njit(cache=True)
-def row_sum(a: FloatArray, lo: int, n: int) -> float:
-    """``numpy.sum`` of ``a[lo:lo + n]`` (contiguous): blocks of at most 128 summed
-    pairwise, longer rows halved (at a multiple of 8) and their halves' sums added — numpy's
-    recursion, on a stack (numba's cache cannot hold a recursive function)."""
-    if n <= 128:
-        return _block_sum(a, lo, n)
-    s_lo = np.empty(64, dtype=np.int64)
-    s_n = np.empty(64, dtype=np.int64)
-    phase = np.zeros(64, dtype=np.int64)
-    left = np.empty(64)
-    s_lo[0], s_n[0], top, ret = lo, n, 1, 0.0
-    while top > 0:
-        f = top - 1
-        if s_n[f] <= 128:
-            ret = _block_sum(a, s_lo[f], s_n[f])
-            top -= 1
-            continue
-        half = s_n[f] // 2
-        half -= half % 8
-        if phase[f] == 0:  # the left half first
-            phase[f] = 1
-            s_lo[top], s_n[top], phase[top] = s_lo[f], half, 0
-            top += 1
-        elif phase[f] == 1:  # the left half's sum is in ret: the right half
-            left[f], phase[f] = ret, 2
-            s_lo[top], s_n[top], phase[top] = s_lo[f] + half, s_n[f] - half, 0
-            top += 1
-        else:
-            ret = left[f] + ret
-            top -= 1
-    return ret
 
 
 @njit(cache=True)
@@ -121,19 +53,19 @@ def region_repulsion(
                     dot = 0.0
                     dot += p0 * v0
                     dot += p1 * v1
-                    s = _clip(dot / v2_safe[o], 0.0, span)
+                    s = clip(dot / v2_safe[o], 0.0, span)
                     p0 = p0 - s * v0
                     p1 = p1 - s * v1
                 m2 = (q_inv[o, h, 0, 0] * (p0 * p0) + 2.0 * q_inv[o, h, 0, 1] * p0 * p1) \
                     + q_inv[o, h, 1, 1] * (p1 * p1)
-                m = math.sqrt(m2 if (m2 >= 0.0 or math.isnan(m2)) else 0.0)
+                m = math.sqrt(maximum(m2, 0.0))
                 if m > 0:
                     d = math.hypot(p0, p1) * (1.0 - 1.0 / m)
                 else:
                     d = at_centre[o, h]
                 if bounded:
                     if d >= 0:
-                        x = _clip(1.0 - d / influence, 0.0, 1.0)
+                        x = clip(1.0 - d / influence, 0.0, 1.0)
                         phi = x * x
                     else:
                         nd = -d
@@ -178,6 +110,6 @@ def sweep_violation(
                 if gap < worst or s == 0:
                     worst = gap
             v = (need - worst) / scale
-            short[o] = v if (v >= 0.0 or v != v) else 0.0
+            short[o] = maximum(v, 0.0)
         out[c] = row_sum(short, 0, n_o)
     return out

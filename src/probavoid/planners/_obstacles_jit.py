@@ -14,8 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._vecmath import atan2_into
-from probavoid.planners._field_jit import row_sum
+from probavoid._vecmath import atan2_into, maximum, minimum, row_sum
 
 FloatArray = NDArray[np.float64]
 
@@ -81,18 +80,6 @@ def erratic_movers(
     return out
 
 
-@njit(cache=True, inline="always")
-def _max(a: float, b: float) -> float:
-    """``numpy.maximum`` of two floats (``a`` when they tie, NaN first)."""
-    return a if (a >= b or a != a) else b
-
-
-@njit(cache=True, inline="always")
-def _min(a: float, b: float) -> float:
-    """``numpy.minimum`` of two floats (``a`` when they tie, NaN first)."""
-    return a if (a <= b or a != a) else b
-
-
 @njit(cache=True)
 def future_laws(
     points: FloatArray, starts: NDArray[np.intp], lengths: NDArray[np.intp], window: int,
@@ -138,7 +125,7 @@ def future_laws(
                 d0, d1 = seen[0, j] - m0, seen[1, j] - m1
                 sq[j] = 0.0 + d0 * d0 + d1 * d1
             scatter = row_sum(sq, 0, k) / k
-            keep = np.sqrt(_max(0.0, 1.0 - 4.0 * sigma**2 / _max(scatter, 1e-300)))
+            keep = np.sqrt(maximum(0.0, 1.0 - 4.0 * sigma**2 / maximum(scatter, 1e-300)))
             for j in range(k):
                 seen[0, j] = m0 + (seen[0, j] - m0) * keep
                 seen[1, j] = m1 + (seen[1, j] - m1) * keep
@@ -155,12 +142,12 @@ def future_laws(
         for j in range(1, k):
             sp = np.hypot(seen[0, j], seen[1, j])
             rel = (ang[j] - ref + np.pi) % two_pi - np.pi
-            lo_s, hi_s = _min(lo_s, sp), _max(hi_s, sp)
-            lo_h, hi_h = _min(lo_h, rel), _max(hi_h, rel)
+            lo_s, hi_s = minimum(lo_s, sp), maximum(hi_s, sp)
+            lo_h, hi_h = minimum(lo_h, rel), maximum(hi_h, rel)
         ws, wh = (hi_s - lo_s) / (k - 1), (hi_h - lo_h) / (k - 1)
         law[i, 0] = ref
-        law[i, 1], law[i, 2] = _max(lo_s - ws, 0.0), hi_s + ws
-        law[i, 3], law[i, 4] = _max(lo_h - wh, -np.pi), _min(hi_h + wh, np.pi)
+        law[i, 1], law[i, 2] = maximum(lo_s - ws, 0.0), hi_s + ws
+        law[i, 3], law[i, 4] = maximum(lo_h - wh, -np.pi), minimum(hi_h + wh, np.pi)
     return pos, kind, law
 
 
@@ -208,7 +195,7 @@ def reach_discs(
                                  (points[lo + j + 1, 1] - points[lo + j, 1]) - m1)  # fmt: skip
                     dev = d if d > dev else dev
                 disc_c[i, 0], disc_c[i, 1] = m0, m1
-                disc_r[i] = _max(dev, floor * fastest)
-        top[i] = _max(top[i], min_step) * grow
+                disc_r[i] = maximum(dev, floor * fastest)
+        top[i] = maximum(top[i], min_step) * grow
         disc_r[i] = disc_r[i] * grow
     return pos, top, disc_c, disc_r

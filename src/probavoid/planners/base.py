@@ -295,6 +295,17 @@ def pack_histories(histories: list[FloatArray]) -> tuple[FloatArray, NDArray[np.
     return packed, lengths
 
 
+def concat_histories(
+    histories: list[FloatArray],
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
+    """Histories end to end, the compiled planners' layout: positions ``(sum T_i, 2)``
+    (C-contiguous), where each starts ``(N,)`` and its length ``(N,)``."""
+    lengths = np.array([h.shape[0] for h in histories], dtype=np.intp)
+    points = np.concatenate(histories) if histories else np.zeros((0, 2))
+    return (np.ascontiguousarray(points, dtype=np.float64), np.cumsum(lengths) - lengths,
+            lengths)  # fmt: skip
+
+
 def group_histories(histories: list[FloatArray]) -> list[tuple[NDArray[np.intp], FloatArray]]:
     """Group histories by length so each group is one ``(n, T, 2)`` array.
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from probavoid.planners.base import concat_histories
+
 __all__ = ["ReachModel", "looks_independent"]
 
 FloatArray = NDArray[np.float64]
@@ -79,11 +81,8 @@ class ReachModel:
         position ``(N, 2)`` and its radius ``(N,)``, metres."""
         from probavoid.planners._obstacles_jit import reach_discs
 
-        lengths = np.array([h.shape[0] for h in histories], dtype=np.intp)
-        points = np.concatenate(histories) if histories else np.zeros((0, 2))
         pos, top, disc_c, disc_r = reach_discs(
-            np.ascontiguousarray(points, dtype=np.float64), np.cumsum(lengths) - lengths,
-            lengths, int(self.window), float(self.floor),
+            *concat_histories(histories), int(self.window), float(self.floor),
             self.unknown_speed * dt / (1.0 + self.margin), self.min_speed * dt,
             1.0 + self.margin)  # fmt: skip
         return pos, top, disc_c, disc_r

@@ -140,6 +140,7 @@ from probavoid.planners.base import (
     EpisodeInfo,
     Planner,
     PlanningRegions,
+    concat_histories,
     group_histories,
     register_planner,
 )
@@ -569,11 +570,8 @@ class PredictivePlanner(Planner):
         # their mean (two positions' errors each, on two axes): only twice that is motion.
         least = 4 if self.info.position_noise == 0 else max(4, self.drift_window + 1)
         noise2 = 4.0 * self.info.position_noise**2
-        lengths = np.array([h.shape[0] for h in histories], dtype=np.intp)
-        starts = np.cumsum(lengths) - lengths
         return np.asarray(erratic_movers(
-            np.ascontiguousarray(np.concatenate(histories), dtype=np.float64), starts, lengths,
-            least, int(self.drift_window), self.handoff_speed * dt,
+            *concat_histories(histories), least, int(self.drift_window), self.handoff_speed * dt,
             math.radians(self.handoff_deg) - 1e-12, 2.0 * noise2, SVML))  # fmt: skip
 
     def _hand_off(self, histories: list[FloatArray], dt: float) -> bool:

@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probavoid._checks import positive, positive_int, positive_list
-from probavoid.planners.base import EpisodeInfo, Planner, register_planner
+from probavoid.planners.base import EpisodeInfo, Planner, concat_histories, register_planner
 from probavoid.planners.lookahead import (
     command_inputs,
     command_rollouts,
@@ -377,14 +377,10 @@ class SampledPlanner(Planner):
         from probavoid.planners._obstacles_jit import future_laws
 
         m, h, n = self.n_futures, self.steps(dt), len(histories)
-        lengths = np.array([x.shape[0] for x in histories], dtype=np.intp)
-        starts = np.cumsum(lengths) - lengths
-        points = np.concatenate(histories) if n else np.zeros((0, 2))
         # kind: moves seen, 0, 1, or 2 and more; law: for 2 and more the reference
         # heading, low/high speed, low/high heading, for 1 the move and its scale.
-        pos, kind, law = future_laws(np.ascontiguousarray(points, dtype=np.float64), starts,
-                                     lengths, int(self.window),
-                                     float(self.info.position_noise), SVML)  # fmt: skip
+        pos, kind, law = future_laws(*concat_histories(histories), int(self.window),
+                                     float(self.info.position_noise), SVML)
         u = np.zeros((n, 2, m, h))
         slot = np.cumsum(kind == 1) - 1
         jitter = np.empty((int(slot[-1]) + 1 if n else 0, m, h, 2))

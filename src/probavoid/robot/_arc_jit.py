@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._vecmath import atan2_into
+from probavoid._vecmath import atan2_into, clip
 
 FloatArray = NDArray[np.float64]
 _TWO_PI = 2.0 * np.pi
@@ -28,14 +28,6 @@ _TWO_PI = 2.0 * np.pi
 def _wrap(a: float) -> float:
     w = np.pi - np.mod(np.pi - a, _TWO_PI)
     return w + _TWO_PI if w <= -np.pi else w
-
-
-@njit(cache=True, inline="always")
-def _clip(x: float, lo: float, hi: float) -> float:
-    """``np.clip`` of a finite float: numpy's ``max`` then ``min`` (``a > b ? a : b``, then
-    ``a < b ? a : b``, so that the sign of a zero comes out as numpy's)."""
-    m = x if x > lo else lo
-    return m if m < hi else hi
 
 
 @njit(cache=True)
@@ -67,17 +59,17 @@ def unicycle_step(
             c = ce if ce >= 0.0 else 0.0  # np.maximum(cos e, 0)
             v = (d * c) / dt if c > 0 else 0.0
             w = e / dt
-            v = _clip(v, -1e100, 1e100)
-            w = _clip(w, -1e100, 1e100)
+            v = clip(v, -1e100, 1e100)
+            w = clip(w, -1e100, 1e100)
         for _ in range(1 if held else 2):  # the law's clip, then advance's
             if not math.isnan(a_max):
                 dv = a_max * dt
-                v = _clip(v, v0 - dv, v0 + dv)
+                v = clip(v, v0 - dv, v0 + dv)
             if not math.isnan(alpha_max):
                 dw = alpha_max * dt
-                w = _clip(w, w0 - dw, w0 + dw)
-            v = _clip(v, v_min, v_max)
-            w = _clip(w, -w_max, w_max)
+                w = clip(w, w0 - dw, w0 + dw)
+            v = clip(v, v_min, v_max)
+            w = clip(w, -w_max, w_max)
         half = 0.5 * w * dt
         sc = np.sin(half) / half if half != 0 else 1.0
         chord = v * dt * sc
