@@ -1,11 +1,16 @@
-"""Which obstacles are erratic movers now, compiled (numba).
+"""What the look-ahead planners read off the obstacles' histories each step, compiled (numba),
+on every history at once (``points`` their positions end to end,
+:func:`probavoid.planners.base.concat_histories`):
 
-:func:`erratic_movers` is :meth:`probavoid.planners.predictive.PredictivePlanner.erratic_movers`
-(with :func:`probavoid.planners.obstacles.looks_independent`, the back-test) track by track,
-on every history at once (``points`` their positions end to end), with numpy's operations
-in numpy's order: a mean over the moves summed in order, a mean of squares over them
-summed pairwise as numpy sums a row, numpy's ``arctan2`` (:mod:`probavoid._vecmath`). Its
-answers are numpy's (``tests/test_predictive.py`` checks it).
+- :func:`erratic_movers`: ``PredictivePlanner.erratic_movers`` with its back-test
+  (:func:`probavoid.planners.obstacles.looks_independent`);
+- :func:`future_laws`: the sampled MPC's laws of each obstacle's future moves;
+- :func:`reach_discs`: :class:`probavoid.planners.obstacles.ReachModel`.
+
+Each does numpy's operations in numpy's order (a mean over the moves summed in order, a mean
+of squares over them summed pairwise as numpy sums a row, numpy's ``arctan2``:
+:mod:`probavoid._vecmath`), so its answers are the numpy code's (hypothesis tests in
+``tests/test_predictive.py`` and ``tests/test_sampled.py``).
 """
 
 from __future__ import annotations
