@@ -569,3 +569,47 @@ def test_compiled_sweep_violation_is_numpys(seed, c, n, s, need):
     rel = sweep[:, None] - (pos[:, None, :] + ts[None, :, None] * disc_c[:, None, :])
     want = PredictivePlanner._violation(np.hypot(rel[..., 0], rel[..., 1]), ts, disc_r, need)
     assert np.array_equal(sweep_violation(sweep, pos, disc_c, ts, disc_r, need), want)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 12),
+       limits=st.sampled_from([{}, {"a_max": 1.0, "alpha_max": 2.0}, {"v_min": -0.5}]),
+       options=st.sampled_from([{}, {"handoff": False}, {"far_hold_m": ()}, {"far_m": 0.5},
+                                {"ground_weight": 0.0, "smooth": 0.0, "safety": False}]),
+       steps=st.integers(1, 4))
+def test_a_unicycles_compiled_field_step_is_the_numpy_paths(seed, n, limits, options, steps):
+    """The field step for a unicycle, its candidates and costs compiled, against the numpy
+    path it replaced (the same planner on a subclass of Unicycle, which takes that path):
+    the same commands, bit for bit, and the same memory (previous step, best distance,
+    modes), over a few steps of a moving crowd with erratic movers among it."""
+    from probavoid._vecmath import EXACT
+    from probavoid.robot.models import Unicycle
+
+    class NumpyUnicycle(Unicycle):  # not `Unicycle` itself: the numpy path
+        pass
+
+    rng = np.random.default_rng(seed)
+    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
+             + rng.uniform(-5, 5, 2) for _ in range(n)]  # fmt: skip
+    state = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-4, 4), rng.uniform(0, 1),
+                      rng.uniform(-1, 1)])  # fmt: skip
+    goal = rng.uniform(-5, 5, 2)
+    planners = []
+    for cls in (Unicycle, NumpyUnicycle):
+        model = cls(v_max=1.0, w_max=1.0, **limits)
+        p = PredictivePlanner(**options)
+        p.reset(EpisodeInfo(dt=0.25, speed=1.0, robot_radius=0.3, robot_model=model))
+        planners.append((p, model))
+    for k in range(steps):
+        moved = [h + 0.1 * k for h in hists]
+        (fast, m_fast), (slow, _) = planners
+        got = fast.command(state, goal, moved, 0.25)
+        want = slow.command(state, goal, moved, 0.25)
+        if EXACT:
+            assert np.array_equal(got, want)
+            assert np.array_equal(fast._prev_step, slow._prev_step)
+        else:
+            np.testing.assert_allclose(got, want, atol=1e-9)
+        assert (fast.mode, fast._best, fast.steps) == (slow.mode, slow._best, slow.steps)
+        state = np.asarray(m_fast.step(state, got, 0.25))

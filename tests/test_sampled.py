@@ -366,3 +366,49 @@ def test_compiled_reach_discs_are_numpys(seed, n, window, jitter):
     model = ReachModel(window=window)
     for got, want in zip(model(hists, 0.25), _numpy_reach(model, hists, 0.25), strict=True):
         assert np.array_equal(got, want)
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 12),
+       limits=st.sampled_from([{}, {"a_max": 1.0, "alpha_max": 2.0}, {"v_min": -0.5}]),
+       noise=st.sampled_from([0.0, 0.05]), deadline_s=st.sampled_from([0.0, 1.0, 10.0]),
+       steps=st.integers(1, 4))
+def test_a_unicycles_compiled_mpc_step_is_the_numpy_paths(seed, n, limits, noise, deadline_s,
+                                                          steps):
+    """The sampled MPC's step for a unicycle, in one compiled call, against the numpy path
+    it replaced (the same planner on a subclass of Unicycle, which takes that path): the
+    same commands, bit for bit, the same draws from the generator and the same
+    watchdog clock, over a few steps of a moving crowd."""
+    from probavoid._vecmath import EXACT
+    from probavoid.robot.models import Unicycle
+
+    class NumpyUnicycle(Unicycle):  # not `Unicycle` itself: the numpy path
+        pass
+
+    rng = np.random.default_rng(seed)
+    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
+             + rng.uniform(-4, 4, 2) for _ in range(n)]  # fmt: skip
+    state = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-4, 4), rng.uniform(0, 1),
+                      rng.uniform(-1, 1)])  # fmt: skip
+    goal = rng.uniform(-5, 5, 2)
+    planners = []
+    for cls in (Unicycle, NumpyUnicycle):
+        model = cls(v_max=1.0, w_max=1.0, **limits)
+        p = SampledPlanner(deadline_s=deadline_s, futures=8)
+        p.reset(EpisodeInfo(dt=0.25, speed=1.0, robot_radius=0.3, robot_model=model,
+                            position_noise=noise))  # fmt: skip
+        planners.append((p, model))
+    for k in range(steps):
+        moved = [h + 0.1 * k for h in hists]
+        (fast, m_fast), (slow, m_slow) = planners
+        got = fast.command(state, goal, moved, 0.25)
+        want = slow.command(state, goal, moved, 0.25)
+        if EXACT:
+            assert np.array_equal(got, want)
+        else:
+            np.testing.assert_allclose(got, want, atol=1e-9)
+        assert (fast._step, fast._best, fast._best_step) == (slow._step, slow._best,
+                                                             slow._best_step)
+        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+        state = np.asarray(m_fast.step(state, got, 0.25))

@@ -19,7 +19,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._vecmath import clip, maximum, row_sum
+from probavoid._vecmath import atan2_into, clip, maximum, minimum, row_sum
+from probavoid.robot._arc_jit import (
+    arc_points,
+    chord_need,
+    clip_command,
+    track_command,
+    unicycle_rollouts,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -113,3 +120,135 @@ def sweep_violation(
             short[o] = maximum(v, 0.0)
         out[c] = row_sum(short, 0, n_o)
     return out
+
+
+@njit(cache=True)
+def unicycle_candidates(
+    state: FloatArray, goal: FloatArray, lattice: FloatArray, block_holds: FloatArray,
+    reach: float, dt: float, limits: FloatArray, steps: int, at: NDArray[np.intp],
+    radius: float, samples: int, tol: float, max_chords: float, idle: float, svml: bool,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.bool_],
+           float]:  # fmt: skip
+    """The candidates of ``PredictivePlanner._command`` for a unicycle, up to the regions:
+    first commands ``(C, 2)`` (``model_candidates``: the model's raw ``lattice`` with its
+    current command, braking and going straight, clipped, and the tracking law, in one
+    block per hold of ``block_holds`` metres), first-step displacements ``(C, 2)``, the
+    attraction ``(C,)`` (``_model_attraction`` of each block row's first step followed by
+    the tracking law, ``reach``: ``v dt``), the first steps' arcs ``(C, S + 1, 2)`` (at
+    least ``samples`` chords, within ``tol`` of the arc), the rollouts' positions at the
+    steps ``at + 1`` ``(C, A, 2)`` and which of those come after the arrival within
+    ``radius`` of the goal ``(C, A)``; last, the most chords a first step needs (more than
+    ``max_chords``: no arcs, and the caller raises)."""
+    x, y, theta, v0, w0 = state[0], state[1], state[2], state[3], state[4]
+    n_raw, n_blocks = lattice.shape[0], block_holds.shape[0]
+    n_lat = n_raw + 3
+    b = n_lat + 1
+    c = b * n_blocks
+    block = np.empty((b, 2))
+    for i in range(n_lat):
+        if i < n_raw:
+            cv, cw = lattice[i, 0], lattice[i, 1]
+        elif i == n_raw:  # the current command
+            cv, cw = v0, w0
+        elif i == n_raw + 1:  # braking
+            cv, cw = 0.0, 0.0
+        else:  # straight on
+            cv, cw = v0, 0.0
+        block[i, 0], block[i, 1] = clip_command(cv, cw, v0, w0, dt, limits)
+    phi = np.empty(1)
+    atan2_into(phi, np.array([goal[1] - y]), np.array([goal[0] - x]), 1, svml)
+    block[b - 1, 0], block[b - 1, 1] = track_command(x, y, theta, v0, w0, goal[0], goal[1],
+                                                     phi[0], dt, limits)  # fmt: skip
+    # the rollouts: every candidate, then each block row for one step and the law after
+    first = np.empty((c + b, 2))
+    hold = np.empty(c + b)
+    for k in range(n_blocks):
+        per_step = np.ceil(block_holds[k] / reach - 1e-9)
+        held = minimum(float(steps), maximum(1.0, per_step))
+        law = minimum(float(steps), maximum(1.0, np.ceil(0.0 / reach - 1e-9)))
+        for i in range(b):
+            first[k * b + i] = block[i]
+            hold[k * b + i] = held if i < b - 1 else law
+    for i in range(b):
+        first[c + i] = block[i]
+        hold[c + i] = 1.0
+    out = np.empty((c + b, steps + 1, 5))
+    for i in range(c + b):
+        out[i, 0] = state
+    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, svml)
+    delta = np.empty((c, 2))
+    for i in range(c):
+        delta[i, 0], delta[i, 1] = out[i, 1, 0] - x, out[i, 1, 1] - y
+    # the attraction of each block row: its first step, then the law to the goal
+    d0 = np.hypot(goal[0] - x, goal[1] - y)
+    attraction = np.empty(c)
+    d = np.empty(steps)
+    for i in range(b):
+        r = c + i
+        for k in range(steps):
+            d[k] = np.hypot(out[r, k + 1, 0] - goal[0], out[r, k + 1, 1] - goal[1]) / reach
+        arrival = d[steps - 1]
+        for k in range(steps - 1):
+            d[k] = minimum(d[k], 1.0)
+        arrival = row_sum(d, 0, steps - 1) + arrival
+        step1 = np.hypot(out[r, 1, 0] - x, out[r, 1, 1] - y)
+        idle_cost = idle * (1.0 - minimum(step1 / reach, 1.0))
+        a = 1.0 + arrival - d0 / reach + idle_cost
+        for k in range(n_blocks):
+            attraction[k * b + i] = a
+    need = chord_need(block, dt, tol)
+    sweep = np.empty((c, 1, 2))
+    if need <= max_chords:
+        arcs = arc_points(state, block, dt, max(samples, max(1, math.ceil(need))))
+        sweep = np.empty((c, arcs.shape[1], 2))
+        for k in range(n_blocks):
+            sweep[k * b : (k + 1) * b] = arcs
+    # the rollouts at the sampled horizons, and which come after the arrival there
+    n_at = at.shape[0]
+    sampled = np.empty((c, n_at, 2))
+    done = np.zeros((c, n_at), dtype=np.bool_)
+    for i in range(c):
+        before = False
+        for j in range(n_at):
+            px, py = out[i, at[j] + 1, 0], out[i, at[j] + 1, 1]
+            sampled[i, j, 0], sampled[i, j, 1] = px, py
+            done[i, j] = before
+            before = before or np.hypot(px - goal[0], py - goal[1]) <= radius
+    return first[:c], delta, attraction, sweep, sampled, done, need
+
+
+@njit(cache=True)
+def field_choice(
+    cost: FloatArray, rep: FloatArray, gain: float, viol: FloatArray, safety: bool,
+    violation: float, x: FloatArray, delta: FloatArray, goal: FloatArray, best: float,
+    ground_m: float, ground_weight: float, smooth: float, prev: FloatArray, reach: float,
+    obstacles: bool,
+) -> int:  # fmt: skip
+    """The end of ``PredictivePlanner._command`` without walls: to the attraction ``cost``
+    the repulsion ``gain rep`` and the safety check's ``violation (1 + viol)`` where
+    ``viol > 0`` (with ``obstacles``; the latter with ``safety``), the ground lost
+    (``ground_weight`` per ``v dt`` beyond ``best + ground_m``) and the change of step
+    (``smooth`` per ``v dt`` from ``prev``); the cheapest candidate (numpy's argmin)."""
+    n = cost.shape[0]
+    out = np.empty(n)
+    scale = reach if reach >= 1e-12 else 1e-12
+    for i in range(n):
+        v = cost[i]
+        if obstacles:
+            v = v + gain * rep[i]
+            if safety:
+                v = v + (violation * (1.0 + viol[i]) if viol[i] > 0 else 0.0)
+        if ground_weight > 0:
+            lost = maximum(np.hypot(x[0] + delta[i, 0] - goal[0], x[1] + delta[i, 1] - goal[1])
+                           - best - ground_m, 0.0)  # fmt: skip
+            v = v + ground_weight * lost / scale
+        if smooth > 0:
+            v = v + smooth * np.hypot(delta[i, 0] - prev[0], delta[i, 1] - prev[1]) / scale
+        out[i] = v
+    best_i = 0
+    for i in range(n):
+        if out[i] != out[i]:
+            return i
+        if out[i] < out[best_i]:
+            best_i = i
+    return best_i

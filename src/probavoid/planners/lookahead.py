@@ -35,6 +35,7 @@ Shapes: candidates ``C`` first, then steps; a state is ``(5,) = [x, y, theta, v,
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -59,6 +60,7 @@ __all__ = [
     "first_step_wall_clearance",
     "pick",
     "step_wall_clearance",
+    "unicycle_limits",
     "walls_of",
 ]
 
@@ -147,15 +149,24 @@ def _unicycle_rollouts(
     from probavoid._vecmath import SVML
     from probavoid.robot._arc_jit import unicycle_rollouts
 
-    nan = float("nan")
-    limits = np.array([model.v_min, model.v_max, model.w_max,
-                       nan if model.a_max is None else model.a_max,
-                       nan if model.alpha_max is None else model.alpha_max])  # fmt: skip
+    limits = unicycle_limits(model)
     first = np.ascontiguousarray(first, dtype=np.float64)
     goal = np.ascontiguousarray(target[0], dtype=np.float64)
     c = s.shape[0]
     hold = np.ascontiguousarray(np.broadcast_to(np.asarray(hold, dtype=np.float64), (c,)))
     unicycle_rollouts(out, first, hold, goal, dt, limits, steps, SVML)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def unicycle_limits(model: Unicycle) -> FloatArray:
+    """The compiled kernels' limits of a unicycle (:mod:`probavoid.robot._arc_jit`):
+    ``v_min, v_max, w_max, a_max, alpha_max``, ``nan`` for no limit (read-only)."""
+    nan = float("nan")
+    out = np.array([model.v_min, model.v_max, model.w_max,
+                    nan if model.a_max is None else model.a_max,
+                    nan if model.alpha_max is None else model.alpha_max])  # fmt: skip
+    out.flags.writeable = False
     return out
 
 

@@ -81,8 +81,16 @@ class ReachModel:
         position ``(N, 2)`` and its radius ``(N,)``, metres."""
         from probavoid.planners._obstacles_jit import reach_discs
 
-        pos, top, disc_c, disc_r = reach_discs(
-            *concat_histories(histories), int(self.window), float(self.floor),
-            self.unknown_speed * dt / (1.0 + self.margin), self.min_speed * dt,
-            1.0 + self.margin)  # fmt: skip
+        window, floor, unknown_step, min_step, grow = self.kernel_args(dt)
+        pos, top, disc_c, disc_r = reach_discs(*concat_histories(histories), window, floor,
+                                               unknown_step, min_step, grow)  # fmt: skip
         return pos, top, disc_c, disc_r
+
+    def kernel_args(self, dt: float) -> tuple[int, float, float, float, float]:
+        """The arguments after the histories of
+        :func:`probavoid.planners._obstacles_jit.reach_discs` for steps of ``dt``: the
+        window, the floor, an unknown obstacle's step before growth, the least step and
+        the growth."""
+        return (int(self.window), float(self.floor),
+                self.unknown_speed * dt / (1.0 + self.margin), self.min_speed * dt,
+                1.0 + self.margin)  # fmt: skip

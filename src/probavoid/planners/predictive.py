@@ -95,6 +95,10 @@ plans in the model's commands, in the shape of Nav2's MPPI controller
   approaching anyone: on the doorway suite, 2 successes in 20 against 10).
 - **hand-off**: the sampled MPC plans in the model's commands too
   (:meth:`probavoid.planners.sampled.SampledPlanner.command`).
+- **compiled**: for a unicycle without walls the candidates, their rollouts, arcs and
+  attraction are one compiled call and the costs' sum and the choice another
+  (:func:`probavoid.planners._field_jit.unicycle_candidates`,
+  :func:`~probavoid.planners._field_jit.field_choice`), with the numpy path's numbers.
 
 Without a model, :meth:`PredictivePlanner.plan` is the field above, unchanged.
 
@@ -154,12 +158,14 @@ from probavoid.planners.lookahead import (
     first_step_wall_clearance,
     pick,
     step_wall_clearance,
+    unicycle_limits,
     walls_of,
 )
 from probavoid.planners.obstacles import ReachModel, looks_independent
 from probavoid.planners.sampled import SampledPlanner
 from probavoid.prediction import movement_statistics
 from probavoid.region import principal_axes
+from probavoid.robot.models import Unicycle
 
 if TYPE_CHECKING:
     from probavoid.planners.base import Histories
@@ -748,6 +754,8 @@ class PredictivePlanner(Planner):
             self._prev_step = np.array(model.step(state, command, dt)[:2] - x, dtype=np.float64)
             return np.array(command, dtype=np.float64)
         self._room = self._has_room(x, histories)
+        if type(model) is Unicycle and self._walls is None:  # compiled, the same numbers
+            return self._unicycle_command(model, state, goal, histories, dt)
         first = self.model_candidates(model, state, goal, dt)  # (C, 2)
         steps = self.horizon_steps(dt)
         hold = self.hold_steps(dt, steps, self._cand_hold)
@@ -791,6 +799,54 @@ class PredictivePlanner(Planner):
         self.steps += 1
         self._prev_step = np.array(step, dtype=np.float64)
         return np.array(command, dtype=np.float64)
+
+    def _unicycle_command(
+        self, model: Unicycle, state: FloatArray, goal: FloatArray,
+        histories: list[FloatArray], dt: float,
+    ) -> FloatArray:  # fmt: skip
+        """:meth:`_command`'s field step for a unicycle without walls: the candidates, their
+        rollouts, first-step arcs and attraction in one compiled call
+        (:func:`probavoid.planners._field_jit.unicycle_candidates`), the regions as ever,
+        the costs combined and the cheapest taken in another
+        (:func:`~probavoid.planners._field_jit.field_choice`)."""
+        from probavoid._vecmath import SVML
+        from probavoid.planners._field_jit import (
+            field_choice,
+            sweep_violation,
+            unicycle_candidates,
+        )
+        from probavoid.robot.models import _MAX_CHORDS
+
+        x = state[:2]
+        reach = self.info.speed * dt
+        steps = self.horizon_steps(dt)
+        hs = self.horizon_samples(steps)
+        holds = np.array([self.hold_m, *(self.far_holds if self._room else ())])
+        lattice = np.ascontiguousarray(
+            model._lattice(state, dt, len(self.speeds) + 1, self.headings + 1), dtype=np.float64)
+        first, delta, cost, sweep, sampled, done, need = unicycle_candidates(
+            state, goal, lattice, holds, reach, dt, unicycle_limits(model), steps,
+            hs.astype(np.intp) - 1, self.info.robot_radius, SAFETY_SAMPLES, 1e-3,
+            float(_MAX_CHORDS), self.idle, SVML)  # fmt: skip
+        if not need <= _MAX_CHORDS:
+            raise ValueError(f"tolerance: 0.001 m needs more than {_MAX_CHORDS} chords "
+                             "for this step")
+        rep = viol = cost
+        if histories:
+            pos, vel, cov, _, disc_c, disc_r = self.obstacle_regions(histories, hs, dt)
+            rep = self._region_repulsion(sampled, hs, pos, vel, cov, dt, done)
+            if self.safety:
+                ts = np.arange(sweep.shape[1], dtype=np.float64) / (sweep.shape[1] - 1)
+                viol = sweep_violation(sweep, np.ascontiguousarray(pos),
+                                       np.ascontiguousarray(disc_c), ts,
+                                       np.ascontiguousarray(disc_r), float(self._need()))
+        best = field_choice(cost, rep, float(self.gain), viol, bool(self.safety), _VIOLATION,
+                            x, delta, goal, float(self._best), float(self.ground_m),
+                            float(self.ground_weight), float(self.smooth), self._prev_step,
+                            reach, bool(histories))  # fmt: skip
+        self.steps += 1
+        self._prev_step = np.array(delta[best])
+        return np.array(first[best])
 
     def _handed_off(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float

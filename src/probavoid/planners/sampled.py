@@ -50,7 +50,9 @@ The futures are drawn from a generator seeded at every :meth:`SampledPlanner.res
 episode replays exactly. The futures' moves, the hit test and the first-step check are
 compiled (numba, :mod:`probavoid.planners._hits`, loaded on the first plan); the hit test
 skips, exactly, the obstacles whose futures' box keeps out of a plan step's reach, and the
-futures a plan has already hit.
+futures a plan has already hit. For a unicycle without walls the whole step after the
+draws is one compiled call (:mod:`probavoid.planners._mpc_jit`), with the numpy path's
+numbers.
 """
 
 from __future__ import annotations
@@ -71,9 +73,11 @@ from probavoid.planners.lookahead import (
     first_step_path,
     first_step_wall_clearance,
     step_wall_clearance,
+    unicycle_limits,
     walls_of,
 )
 from probavoid.planners.obstacles import ReachModel
+from probavoid.robot.models import Unicycle
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -359,12 +363,24 @@ class SampledPlanner(Planner):
         ``progress_m`` within the steps the watchdog still allows. It updates the best
         distance with ``x`` (call it once per step). All false while that deadline lies
         beyond the plans' horizon."""
+        ahead = self._deadline_steps(x, goal, plans.shape[1] - 1, dt)
+        if ahead is None:
+            return np.zeros(plans.shape[0], dtype=bool)
+        dist = np.hypot(*(goal - plans[:, ahead[0] : ahead[1]]).transpose(2, 0, 1))
+        return np.asarray(~(dist < self._best - self.progress_m).any(axis=1))
+
+    def _deadline_steps(
+        self, x: FloatArray, goal: FloatArray, horizon: int, dt: float
+    ) -> tuple[int, int] | None:
+        """:meth:`note_progress`, then the plan positions ``lo : hi`` (of ``0..horizon``)
+        that must better the best distance for a plan to meet the deadline, or ``None``
+        while it lies beyond the horizon."""
         self.note_progress(x, goal)
         left = self._best_step + self.deadline_steps(dt) - (self._step - 1)  # plan steps
-        if left > plans.shape[1] - 1:
-            return np.zeros(plans.shape[0], dtype=bool)
-        ahead = np.hypot(*(goal - plans[:, 1 : left + 1]).transpose(2, 0, 1))
-        return np.asarray(~(ahead < self._best - self.progress_m).any(axis=1))
+        if left > horizon:
+            return None
+        lo, hi, _ = slice(1, left + 1).indices(horizon + 1)
+        return lo, hi
 
     def futures(self, histories: list[FloatArray], dt: float) -> FloatArray:
         """``(M, H + 1, N, 2)`` sampled positions of every obstacle, its present first.
@@ -376,11 +392,21 @@ class SampledPlanner(Planner):
         from probavoid.planners import _hits
         from probavoid.planners._obstacles_jit import future_laws
 
-        m, h, n = self.n_futures, self.steps(dt), len(histories)
+        h = self.steps(dt)
         # kind: moves seen, 0, 1, or 2 and more; law: for 2 and more the reference
         # heading, low/high speed, low/high heading, for 1 the move and its scale.
         pos, kind, law = future_laws(*concat_histories(histories), int(self.window),
                                      float(self.info.position_noise), SVML)
+        u, jitter, slot = self._draws(kind, h)
+        return np.asarray(_hits.futures(pos, kind, law, u, jitter, slot, self.unknown_speed * dt))
+
+    def _draws(
+        self, kind: NDArray[np.integer], h: int
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+        """The futures' draws for obstacles of ``kind`` (moves seen: 0, 1, 2 and more) over
+        ``h`` steps: uniforms ``u (N, 2, M, h)``, Gaussian moves ``jitter (K, M, h, 2)`` for
+        the ``K`` obstacles of kind 1, and each obstacle's ``slot`` among those."""
+        m, n = self.n_futures, kind.shape[0]
         u = np.zeros((n, 2, m, h))
         slot = np.cumsum(kind == 1) - 1
         jitter = np.empty((int(slot[-1]) + 1 if n else 0, m, h, 2))
@@ -395,7 +421,7 @@ class SampledPlanner(Planner):
                 stop += 1
             u[start:stop] = self.rng.random((stop - start, 2, m, h))
             start = stop
-        return np.asarray(_hits.futures(pos, kind, law, u, jitter, slot, self.unknown_speed * dt))
+        return u, jitter, slot
 
     def _one_move_jitter(self, shape: tuple[int, int]) -> FloatArray:
         """A standard normal move per future step, ``shape + (2,)``."""
@@ -468,6 +494,8 @@ class SampledPlanner(Planner):
         """:meth:`command` on inputs already checked (as :func:`command_inputs` returns
         them): ``predictive`` hands its steps over so."""
         turns = self.headings // 2 + 1
+        if type(model) is Unicycle and self._walls is None:  # compiled, the same numbers
+            return self._unicycle_command(model, s, g, hist, step_dt, turns)
         first, plans = model_plans(model, s, g, self.steps(step_dt), turns, self.holds, step_dt)
         # model_plans' layout: each lattice command once per hold, then the tracking law.
         # A first step the plans share is swept and checked once.
@@ -477,6 +505,42 @@ class SampledPlanner(Planner):
         path = first_step_path(model, s, first[np.append(np.arange(lattice) * n_hold, -1)],
                                step_dt, 20)  # (lattice + 1, S + 1, 2)  # fmt: skip
         return np.array(first[self._choose(s[:2], g, plans, path, hist, step_dt, rows)])
+
+    def _unicycle_command(
+        self, model: Unicycle, s: FloatArray, g: FloatArray, hist: list[FloatArray],
+        dt: float, turns: int,
+    ) -> FloatArray:  # fmt: skip
+        """:meth:`model_command` for a unicycle without walls, in one compiled call
+        (:func:`probavoid.planners._mpc_jit.unicycle_choice`); the futures' draws are
+        taken here, from the generator, as :meth:`futures` takes them."""
+        from probavoid._vecmath import SVML
+        from probavoid.planners._mpc_jit import unicycle_choice
+        from probavoid.robot.models import _MAX_CHORDS
+
+        steps = self.steps(dt)
+        points, starts, lengths = concat_histories(hist)
+        # future_laws' kinds: moves seen within the window, at most 2
+        u, jitter, slot = self._draws(np.minimum(np.minimum(lengths, self.window + 1) - 1, 2),
+                                      steps)  # fmt: skip
+        ahead = self._deadline_steps(s[:2], g, steps, dt) if self.deadline_s > 0 else None
+        lo, hi = ahead if ahead is not None else (0, 0)
+        lattice = np.ascontiguousarray(model._lattice(s, dt, 3, turns), dtype=np.float64)
+        holds = np.asarray(self.holds, dtype=np.float64)
+        limits = unicycle_limits(model)
+        info = self.info
+        disc_window, *disc_args = self._reach.kernel_args(dt)
+        best, first = unicycle_choice(
+            s, g, lattice, holds, dt, limits, steps, info.speed * dt, ahead is not None, lo,
+            hi, self._best - self.progress_m, DEADLINE_COST, points, starts, lengths,
+            int(self.window), float(info.position_noise), u, jitter, slot,
+            self.unknown_speed * dt, info.robot_radius + info.obstacle_radius + self.margin,
+            self.gamma, self.lam, disc_window, np.array(disc_args),
+            info.robot_radius + info.obstacle_radius + 1e-3, 20, 1e-3, float(_MAX_CHORDS),
+            SVML)  # fmt: skip
+        if best < 0:
+            raise ValueError(f"tolerance: 0.001 m needs more than {_MAX_CHORDS} chords "
+                             "for this step")
+        return np.array(first[best])
 
     def _choose(
         self,

@@ -30,6 +30,43 @@ def _wrap(a: float) -> float:
     return w + _TWO_PI if w <= -np.pi else w
 
 
+@njit(cache=True, inline="always")
+def clip_command(
+    v: float, w: float, v0: float, w0: float, dt: float, limits: FloatArray
+) -> tuple[float, float]:
+    """``Unicycle._clip`` of the command ``(v, w)`` at a state of speed ``v0`` and turn
+    rate ``w0``. ``limits``: ``v_min, v_max, w_max, a_max, alpha_max`` (``nan``: no
+    limit)."""
+    a_max, alpha_max = limits[3], limits[4]
+    if not math.isnan(a_max):
+        dv = a_max * dt
+        v = clip(v, v0 - dv, v0 + dv)
+    if not math.isnan(alpha_max):
+        dw = alpha_max * dt
+        w = clip(w, w0 - dw, w0 + dw)
+    return clip(v, limits[0], limits[1]), clip(w, -limits[2], limits[2])
+
+
+@njit(cache=True, inline="always")
+def track_command(
+    x: float, y: float, theta: float, v0: float, w0: float, tx: float, ty: float,
+    phi: float, dt: float, limits: FloatArray,
+) -> tuple[float, float]:  # fmt: skip
+    """``Unicycle._track``: the tracking law's command from ``(x, y, theta)`` (speed ``v0``,
+    turn rate ``w0``) towards ``(tx, ty)``, ``phi`` being numpy's ``arctan2(ty - y,
+    tx - x)``."""
+    dx = tx - x
+    dy = ty - y
+    d = np.hypot(dx, dy)
+    p = phi if d > 0 else theta
+    e = _wrap(p - theta)
+    ce = np.cos(e)
+    c = ce if ce >= 0.0 else 0.0  # np.maximum(cos e, 0)
+    v = (d * c) / dt if c > 0 else 0.0
+    w = e / dt
+    return clip_command(clip(v, -1e100, 1e100), clip(w, -1e100, 1e100), v0, w0, dt, limits)
+
+
 @njit(cache=True)
 def unicycle_step(
     out: FloatArray, k: int, first: FloatArray, hold: FloatArray, phi: FloatArray,
@@ -41,35 +78,15 @@ def unicycle_step(
     (numpy's, ``(C,)``), ``dxy (2, C)`` being ``target`` less the positions at step ``k``;
     it is overwritten with those at step ``k + 1``. ``limits``: ``v_min, v_max, w_max,
     a_max, alpha_max`` (``nan``: no limit)."""
-    v_min, v_max, w_max, a_max, alpha_max = limits[0], limits[1], limits[2], limits[3], \
-        limits[4]
     for i in range(out.shape[0]):
         x, y, theta, v0, w0 = out[i, k, 0], out[i, k, 1], out[i, k, 2], out[i, k, 3], \
             out[i, k, 4]
-        held = k < hold[i]
-        if held:
+        if k < hold[i]:
             v, w = first[i, 0], first[i, 1]
-        else:
-            dx = target[0] - x
-            dy = target[1] - y
-            d = np.hypot(dx, dy)
-            p = phi[i] if d > 0 else theta
-            e = _wrap(p - theta)
-            ce = np.cos(e)
-            c = ce if ce >= 0.0 else 0.0  # np.maximum(cos e, 0)
-            v = (d * c) / dt if c > 0 else 0.0
-            w = e / dt
-            v = clip(v, -1e100, 1e100)
-            w = clip(w, -1e100, 1e100)
-        for _ in range(1 if held else 2):  # the law's clip, then advance's
-            if not math.isnan(a_max):
-                dv = a_max * dt
-                v = clip(v, v0 - dv, v0 + dv)
-            if not math.isnan(alpha_max):
-                dw = alpha_max * dt
-                w = clip(w, w0 - dw, w0 + dw)
-            v = clip(v, v_min, v_max)
-            w = clip(w, -w_max, w_max)
+        else:  # the law (and its clip)
+            v, w = track_command(x, y, theta, v0, w0, target[0], target[1], phi[i], dt,
+                                 limits)  # fmt: skip
+        v, w = clip_command(v, w, v0, w0, dt, limits)  # advance's clip
         half = 0.5 * w * dt
         sc = np.sin(half) / half if half != 0 else 1.0
         chord = v * dt * sc

@@ -1,0 +1,166 @@
+"""The sampled MPC's step for a unicycle, compiled in one call (numba; loaded on the first
+such step).
+
+:meth:`probavoid.planners.sampled.SampledPlanner.model_command` for a
+:class:`~probavoid.robot.models.Unicycle` without walls, from the futures' draws on: the
+plans (the model's lattice of first commands, each held, then the tracking law: the rollout
+kernel of :mod:`probavoid.robot._arc_jit`), their cost (mean distance to the goal, the risk
+over the sampled futures, the watchdog's deadline), the first-step check against the reach
+discs, and the choice. Every part is the kernel, or the transcription, of the numpy code it
+stands for, with the same operations in the same order (numpy's pairwise sum of a row,
+numpy's ``arctan2``: :mod:`probavoid._vecmath`), so the command is the numpy path's, bit for
+bit (``tests/test_sampled.py`` holds the two to it). Done in one call because, at the node's
+20 Hz, the interpreted code between the kernels cost more than the kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from probavoid._vecmath import atan2_into, row_sum
+from probavoid.planners import _hits
+from probavoid.planners._obstacles_jit import future_laws, reach_discs
+from probavoid.robot._arc_jit import (
+    arc_points,
+    chord_need,
+    clip_command,
+    track_command,
+    unicycle_rollouts,
+)
+
+FloatArray = NDArray[np.float64]
+
+
+@njit(cache=True)
+def argmin(a: FloatArray) -> int:
+    """``numpy.argmin`` of a 1-D array: the first NaN, else the first least value."""
+    best = 0
+    for i in range(a.shape[0]):
+        if a[i] != a[i]:
+            return i
+        if a[i] < a[best]:
+            best = i
+    return best
+
+
+@njit(cache=True)
+def unicycle_plans(
+    state: FloatArray, goal: FloatArray, lattice: FloatArray, holds: FloatArray, dt: float,
+    limits: FloatArray, steps: int, svml: bool,
+) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """:func:`probavoid.planners.sampled.model_plans` of a unicycle: the first commands
+    ``(P, 2)`` and positions ``(P, steps + 1, 2)``. ``lattice``: the model's raw lattice
+    (``Unicycle._lattice``), to which ``control_set`` adds the current command, braking and
+    going straight, every row clipped; each held for each of ``holds``, then the tracking
+    law from the start, held one step."""
+    x, y, theta, v0, w0 = state[0], state[1], state[2], state[3], state[4]
+    n_raw, n_hold = lattice.shape[0], holds.shape[0]
+    n_lat = n_raw + 3
+    cands = np.empty((n_lat, 2))
+    cands[:n_raw] = lattice
+    cands[n_raw, 0], cands[n_raw, 1] = v0, w0  # the current command
+    cands[n_raw + 1, 0], cands[n_raw + 1, 1] = 0.0, 0.0  # braking
+    cands[n_raw + 2, 0], cands[n_raw + 2, 1] = v0, 0.0  # straight on
+    n = n_lat * n_hold + 1
+    first = np.empty((n, 2))
+    hold = np.empty(n)
+    for i in range(n_lat):
+        v, w = clip_command(cands[i, 0], cands[i, 1], v0, w0, dt, limits)
+        for j in range(n_hold):
+            first[i * n_hold + j, 0], first[i * n_hold + j, 1] = v, w
+            hold[i * n_hold + j] = holds[j]
+    phi = np.empty(1)
+    atan2_into(phi, np.array([goal[1] - y]), np.array([goal[0] - x]), 1, svml)
+    first[n - 1, 0], first[n - 1, 1] = track_command(x, y, theta, v0, w0, goal[0], goal[1],
+                                                     phi[0], dt, limits)  # fmt: skip
+    hold[n - 1] = 1.0
+    out = np.empty((n, steps + 1, 5))
+    for i in range(n):
+        out[i, 0] = state
+    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, svml)
+    plans = np.empty((n, steps + 1, 2))
+    for i in range(n):
+        for k in range(steps + 1):
+            plans[i, k, 0], plans[i, k, 1] = out[i, k, 0], out[i, k, 1]
+    return first, plans
+
+
+@njit(cache=True)
+def unicycle_choice(
+    state: FloatArray, goal: FloatArray, lattice: FloatArray, holds: FloatArray, dt: float,
+    limits: FloatArray, steps: int, step: float, deadline: bool, ahead_lo: int,
+    ahead_hi: int, best: float, deadline_cost: float, points: FloatArray,
+    starts: NDArray[np.intp], lengths: NDArray[np.intp], window: int, sigma: float,
+    u: FloatArray, jitter: FloatArray, slot: NDArray[np.intp], unknown_step: float,
+    reach: float, gamma: float, lam: float, disc_window: int, disc_args: FloatArray,
+    clear_need: float,
+    samples: int, tol: float, max_chords: float, svml: bool,
+) -> tuple[int, FloatArray]:  # fmt: skip
+    """The plan :meth:`~probavoid.planners.sampled.SampledPlanner.model_command` takes
+    and the first commands: an index into :func:`unicycle_plans`' rows (-1 if a first step
+    would need more than ``max_chords`` chords) and those rows ``(P, 2)``.
+
+    - cost: the mean distance to ``goal`` over the plan steps per ``step`` metres; with
+      histories, ``lam`` times the risk (:func:`probavoid.planners._hits.plan_risk`,
+      hits within ``reach``, discount ``gamma``) over the futures drawn from ``u``,
+      ``jitter`` and ``slot`` (:func:`probavoid.planners._hits.futures`, laws from the
+      last ``window`` moves less the noise ``sigma``, ``unknown_step`` for an obstacle seen
+      once); with ``deadline``, ``deadline_cost`` more for a plan none of whose positions
+      ``ahead_lo : ahead_hi`` comes nearer the goal than ``best``;
+    - the first-step check: each distinct first step's arc (at least ``samples`` chords,
+      within ``tol`` of it) kept ``clear_need`` from the reach discs
+      (:func:`probavoid.planners._obstacles_jit.reach_discs` with ``disc_window`` and
+      ``disc_args``: ``floor, unknown_step, min_step, grow``).
+    """
+    first, plans = unicycle_plans(state, goal, lattice, holds, dt, limits, steps, svml)
+    n_plans, n_hold = first.shape[0], holds.shape[0]
+    cost = np.empty(n_plans)
+    row = np.empty(steps)
+    for p in range(n_plans):
+        for k in range(steps):
+            row[k] = np.hypot(goal[0] - plans[p, k + 1, 0], goal[1] - plans[p, k + 1, 1])
+        cost[p] = row_sum(row, 0, steps) / steps / step
+    n_obs = starts.shape[0]
+    if n_obs:
+        pos, kind, law = future_laws(points, starts, lengths, window, sigma, svml)
+        fut = _hits.futures(pos, kind, law, u, jitter, slot, unknown_step)
+        risk = _hits.plan_risk(plans, fut, reach, gamma)
+        for p in range(n_plans):
+            cost[p] = cost[p] + lam * risk[p]
+    if deadline:
+        for p in range(n_plans):
+            miss = 1.0
+            for k in range(ahead_lo, ahead_hi):
+                if np.hypot(goal[0] - plans[p, k, 0], goal[1] - plans[p, k, 1]) < best:
+                    miss = 0.0
+                    break
+            cost[p] = cost[p] + deadline_cost * miss
+    if not n_obs:
+        return argmin(cost), first
+    # the distinct first steps: each lattice command's (held for every hold), the law's
+    n_lat = (n_plans - 1) // n_hold
+    distinct = np.empty((n_lat + 1, 2))
+    for i in range(n_lat):
+        distinct[i] = first[i * n_hold]
+    distinct[n_lat] = first[n_plans - 1]
+    need = chord_need(distinct, dt, tol)
+    if not need <= max_chords:
+        return -1, first
+    path = arc_points(state, distinct, dt, max(samples, max(1, math.ceil(need))))
+    pos, _, disc_c, disc_r = reach_discs(points, starts, lengths, disc_window, disc_args[0],
+                                         disc_args[1], disc_args[2], disc_args[3])
+    clear_distinct = _hits.path_disc_clearance(path, pos, disc_c, disc_r)
+    masked = np.empty(n_plans)
+    neg = np.empty(n_plans)
+    any_ok = False
+    for p in range(n_plans):
+        c = clear_distinct[min(p // n_hold, n_lat)]
+        ok = c >= clear_need
+        any_ok = any_ok or ok
+        masked[p] = cost[p] if ok else np.inf
+        neg[p] = -c
+    return (argmin(masked) if any_ok else argmin(neg)), first
