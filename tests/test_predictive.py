@@ -305,7 +305,7 @@ def test_an_erratic_mover_stays_one_while_tracked(monkeypatch: pytest.MonkeyPatc
     p.reset(PED)
     track = _walk([3.0, -3.0], [[0.0, 0.5]] * 9)
     flags = iter([[True], [False], [False]])
-    monkeypatch.setattr(p, "erratic_movers", lambda h, dt: np.array(next(flags)))
+    monkeypatch.setattr(p, "_erratic_movers", lambda *packed_dt: np.array(next(flags)))
     assert p._hand_off([track[:8]], 0.4)  # erratic now
     assert p._hand_off([track[:9]], 0.4)  # the same obstacle one sighting on: still
     p.reset(PED)  # a new episode forgets it

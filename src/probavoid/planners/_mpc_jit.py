@@ -99,10 +99,11 @@ def unicycle_choice(
     reach: float, gamma: float, lam: float, disc_window: int, disc_args: FloatArray,
     clear_need: float,
     samples: int, tol: float, max_chords: float, svml: bool,
-) -> tuple[int, FloatArray]:  # fmt: skip
-    """The plan :meth:`~probavoid.planners.sampled.SampledPlanner.model_command` takes
-    and the first commands: an index into :func:`unicycle_plans`' rows (-1 if a first step
-    would need more than ``max_chords`` chords) and those rows ``(P, 2)``.
+) -> tuple[int, FloatArray, FloatArray]:  # fmt: skip
+    """The plan :meth:`~probavoid.planners.sampled.SampledPlanner.model_command` takes,
+    the first commands and the plans' positions: an index into :func:`unicycle_plans`'
+    rows (-1 if a first step would need more than ``max_chords`` chords) and those rows
+    ``(P, 2)`` and ``(P, steps + 1, 2)``.
 
     - cost: the mean distance to ``goal`` over the plan steps per ``step`` metres; with
       histories, ``lam`` times the risk (:func:`probavoid.planners._hits.plan_risk`,
@@ -140,7 +141,7 @@ def unicycle_choice(
                     break
             cost[p] = cost[p] + deadline_cost * miss
     if not n_obs:
-        return argmin(cost), first
+        return argmin(cost), first, plans
     # the distinct first steps: each lattice command's (held for every hold), the law's
     n_lat = (n_plans - 1) // n_hold
     distinct = np.empty((n_lat + 1, 2))
@@ -149,7 +150,7 @@ def unicycle_choice(
     distinct[n_lat] = first[n_plans - 1]
     need = chord_need(distinct, dt, tol)
     if not need <= max_chords:
-        return -1, first
+        return -1, first, plans
     path = arc_points(state, distinct, dt, max(samples, max(1, math.ceil(need))))
     pos, _, disc_c, disc_r = reach_discs(points, starts, lengths, disc_window, disc_args[0],
                                          disc_args[1], disc_args[2], disc_args[3])
@@ -163,4 +164,4 @@ def unicycle_choice(
         any_ok = any_ok or ok
         masked[p] = cost[p] if ok else np.inf
         neg[p] = -c
-    return (argmin(masked) if any_ok else argmin(neg)), first
+    return (argmin(masked) if any_ok else argmin(neg)), first, plans

@@ -132,6 +132,7 @@ Shapes: everything is vectorised over candidates ``C``, obstacles ``N`` and hori
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING, ClassVar, Literal
 
@@ -191,6 +192,18 @@ PAPER_WINDOW = 5
 #: Samples of the first step in the worst-case safety check (2 and 8 plan the same on
 #: every suite: ``studies/sensitivity.py``).
 SAFETY_SAMPLES = 4
+
+
+@functools.lru_cache(maxsize=64)
+def _horizon_samples(steps: int, max_samples: int) -> FloatArray:
+    """:meth:`PredictivePlanner.horizon_samples` (read-only, shared)."""
+    if steps <= max_samples:
+        out = np.arange(1, steps + 1, dtype=np.float64)
+    else:
+        out = np.asarray(np.unique(np.round(np.geomspace(1.0, steps, max_samples))),
+                         dtype=np.float64)  # fmt: skip
+    out.flags.writeable = False
+    return out
 
 
 def inflated_shape(cov: ArrayLike, k: float, radius: ArrayLike) -> FloatArray:
@@ -489,10 +502,7 @@ class PredictivePlanner(Planner):
     def horizon_samples(self, steps: int) -> FloatArray:
         """The horizons ``1..steps`` the look-ahead evaluates: all of them, or
         ``max_samples`` of them spaced geometrically (dense near, sparse far)."""
-        if steps <= self.max_samples:
-            return np.arange(1, steps + 1, dtype=np.float64)
-        hs = np.unique(np.round(np.geomspace(1.0, steps, self.max_samples)))
-        return np.asarray(hs, dtype=np.float64)
+        return _horizon_samples(steps, self.max_samples).copy()
 
     def obstacle_regions(
         self, histories: list[FloatArray], horizons: ArrayLike, dt: float
@@ -566,31 +576,42 @@ class PredictivePlanner(Planner):
         memory of earlier steps: seen at least 4 times, :meth:`erratic`, a mean move of at
         least ``handoff_speed * dt`` over the last ``drift_window`` moves, and one of those
         moves at least ``handoff_deg`` off their mean direction."""
+        if not histories:
+            return np.zeros(0, dtype=bool)
+        return self._erratic_movers(*concat_histories(histories), dt)
+
+    def _erratic_movers(
+        self, points: FloatArray, starts: NDArray[np.intp], lengths: NDArray[np.intp],
+        dt: float,
+    ) -> NDArray[np.bool_]:  # fmt: skip
+        """:meth:`erratic_movers` of the histories laid end to end
+        (:func:`~probavoid.planners.base.concat_histories`)."""
         from probavoid._vecmath import SVML
         from probavoid.planners._obstacles_jit import erratic_movers
 
-        if not histories:
-            return np.zeros(0, dtype=bool)
         # With measurement noise, a few moves cannot tell noise from motion: judge a full
         # window of them. Measurement noise of sigma makes moves scatter by 4 sigma^2 about
         # their mean (two positions' errors each, on two axes): only twice that is motion.
         least = 4 if self.info.position_noise == 0 else max(4, self.drift_window + 1)
         noise2 = 4.0 * self.info.position_noise**2
         return np.asarray(erratic_movers(
-            *concat_histories(histories), least, int(self.drift_window), self.handoff_speed * dt,
+            points, starts, lengths, least, int(self.drift_window), self.handoff_speed * dt,
             math.radians(self.handoff_deg) - 1e-12, 2.0 * noise2, SVML))  # fmt: skip
 
     def _hand_off(self, histories: list[FloatArray], dt: float) -> bool:
         """Whether this step goes to the sampled MPC: some obstacle is an erratic mover now,
         or was one at the last step and is still tracked (its previous position is the last
         one an erratic mover was seen at). Call once per step: it keeps that memory."""
-        movers = self.erratic_movers(histories, dt)
-        for i, h in enumerate(histories):
-            if len(h) >= 2 and (float(h[-2, 0]), float(h[-2, 1])) in self._movers:
-                movers[i] = True
-        self._movers = {
-            (float(h[-1, 0]), float(h[-1, 1])) for h, m in zip(histories, movers, strict=True) if m
-        }
+        points, starts, lengths = concat_histories(histories)
+        movers = self._erratic_movers(points, starts, lengths, dt)
+        ends = starts + lengths
+        last = points[ends - 1].tolist()
+        before = points[np.maximum(ends - 2, starts)].tolist()
+        if self._movers:
+            for i, (n, p) in enumerate(zip(lengths.tolist(), before, strict=True)):
+                if n >= 2 and (p[0], p[1]) in self._movers:
+                    movers[i] = True
+        self._movers = {(p[0], p[1]) for p, m in zip(last, movers.tolist(), strict=True) if m}
         return bool(movers.any())
 
     def _drift_model(
@@ -751,7 +772,10 @@ class PredictivePlanner(Planner):
             assert self._mpc is not None
             command = self._mpc.model_command(model, state, goal, histories, dt)
             self.steps += 1
-            self._prev_step = np.array(model.step(state, command, dt)[:2] - x, dtype=np.float64)
+            moved = self._mpc.first_position  # the plan's own first step, if it was kept
+            if moved is None:
+                moved = model.step(state, command, dt)[:2]
+            self._prev_step = np.array(moved - x, dtype=np.float64)
             return np.array(command, dtype=np.float64)
         self._room = self._has_room(x, histories)
         if type(model) is Unicycle and self._walls is None:  # compiled, the same numbers

@@ -314,6 +314,9 @@ class SampledPlanner(Planner):
         self._reach = ReachModel()  # the first-step reach discs
         self.rng = np.random.default_rng(self.seed)
         self._walls: StaticMap | None = None
+        #: Where the last :meth:`model_command`'s first step takes the robot ``(2,)``, when
+        #: the compiled path planned it (its plan's rollout); else ``None``.
+        self.first_position: FloatArray | None = None
 
     def reset(self, info: EpisodeInfo | None = None) -> None:
         super().reset(info)
@@ -407,9 +410,11 @@ class SampledPlanner(Planner):
         ``h`` steps: uniforms ``u (N, 2, M, h)``, Gaussian moves ``jitter (K, M, h, 2)`` for
         the ``K`` obstacles of kind 1, and each obstacle's ``slot`` among those."""
         m, n = self.n_futures, kind.shape[0]
-        u = np.zeros((n, 2, m, h))
         slot = np.cumsum(kind == 1) - 1
         jitter = np.empty((int(slot[-1]) + 1 if n else 0, m, h, 2))
+        if n and slot[-1] < 0:  # no obstacle of kind 1: one run, one draw
+            return self.rng.random((n, 2, m, h)), jitter, slot
+        u = np.zeros((n, 2, m, h))
         start = 0
         while start < n:  # one draw per run of obstacles that draw uniforms
             if kind[start] == 1:
@@ -493,6 +498,7 @@ class SampledPlanner(Planner):
     ) -> FloatArray:  # fmt: skip
         """:meth:`command` on inputs already checked (as :func:`command_inputs` returns
         them): ``predictive`` hands its steps over so."""
+        self.first_position = None
         turns = self.headings // 2 + 1
         if type(model) is Unicycle and self._walls is None:  # compiled, the same numbers
             return self._unicycle_command(model, s, g, hist, step_dt, turns)
@@ -529,7 +535,7 @@ class SampledPlanner(Planner):
         limits = unicycle_limits(model)
         info = self.info
         disc_window, *disc_args = self._reach.kernel_args(dt)
-        best, first = unicycle_choice(
+        best, first, plans = unicycle_choice(
             s, g, lattice, holds, dt, limits, steps, info.speed * dt, ahead is not None, lo,
             hi, self._best - self.progress_m, DEADLINE_COST, points, starts, lengths,
             int(self.window), float(info.position_noise), u, jitter, slot,
@@ -540,6 +546,7 @@ class SampledPlanner(Planner):
         if best < 0:
             raise ValueError(f"tolerance: 0.001 m needs more than {_MAX_CHORDS} chords "
                              "for this step")
+        self.first_position = plans[best, 1]
         return np.array(first[best])
 
     def _choose(
