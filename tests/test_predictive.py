@@ -613,3 +613,63 @@ def test_a_unicycles_compiled_field_step_is_the_numpy_paths(seed, n, limits, opt
             np.testing.assert_allclose(got, want, atol=1e-9)
         assert (fast.mode, fast._best, fast.steps) == (slow.mode, slow._best, slow.steps)
         state = np.asarray(m_fast.step(state, got, 0.25))
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 200),
+       kind=st.sampled_from(["any", "diagonal", "equal_diagonal", "thin", "tiny_off"]))
+def test_the_compiled_largest_eigenvalue_is_lapacks(seed, n, kind):
+    """A 2x2 symmetric matrix's larger eigenvalue, compiled, is numpy's eigvalsh's (its
+    LAPACK's) bit for bit where the import-time probe says so, else to rounding."""
+    from probavoid.planners._field_jit import EIGVALSH_EXACT, largest_eigenvalues
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, 2, 2)) * 10.0 ** rng.uniform(-3, 3, (n, 1, 1))
+    q = a @ np.swapaxes(a, -1, -2)
+    if kind == "diagonal":
+        q[:, 0, 1] = q[:, 1, 0] = 0.0
+    elif kind == "equal_diagonal":
+        q[:, 1, 1] = q[:, 0, 0]
+    elif kind == "thin":
+        q = q + 1e-9 * np.eye(2)
+        q[:, 1, 1] = q[:, 0, 1] ** 2 / q[:, 0, 0] * (1 + 1e-9)
+    elif kind == "tiny_off":
+        q[:, 0, 1] = q[:, 1, 0] = q[:, 0, 0] * 1e-17
+    want = np.linalg.eigvalsh(q).max(axis=-1)
+    got = largest_eigenvalues(np.ascontiguousarray(q))
+    if EIGVALSH_EXACT:
+        assert np.array_equal(got, want)
+    else:
+        np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 12), h=st.integers(1, 8),
+       cap=st.booleans())
+def test_compiled_region_shapes_are_numpys(seed, n, h, cap):
+    """The regions' inverse shapes, centres and clearance at a centre, compiled from the
+    uncapped covariances, are the numpy path's (cap_covariance, inflated_shape,
+    _inverse_2x2, eigvalsh) bit for bit."""
+    from probavoid.planners._field_jit import EIGVALSH_EXACT, region_shapes
+    from probavoid.planners.predictive import _EPS_COV, _inverse_2x2, cap_covariance
+    from probavoid.region import MINOR_AXIS_RATIO
+
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-3, 3, (n, 2))
+    vel = rng.normal(size=(n, 2)) * rng.choice([0.0, 0.1], size=(n, 1))
+    a = rng.normal(size=(n, h, 2, 2)) * 0.3
+    cov = a @ np.swapaxes(a, -1, -2) + rng.choice([0.0, 1e-4], size=(n, h, 1, 1)) * np.eye(2)
+    hs = np.arange(1, h + 1, dtype=np.float64)
+    top = rng.uniform(0.0, 0.5, n)
+    k, radius = 1.5, 0.65
+    want_cov = cap_covariance(cov, hs[None, :] * top[:, None] / k) if cap else cov
+    want_q = _inverse_2x2(inflated_shape(want_cov, k, radius))
+    got_q, centre, at_centre, v2_safe = region_shapes(pos, vel, cov, hs, top, k, cap, radius,
+                                                      _EPS_COV, MINOR_AXIS_RATIO)  # fmt: skip
+    assert np.array_equal(got_q, want_q)
+    assert np.array_equal(centre, pos[:, None, :] + hs[None, :, None] * vel[:, None, :])
+    want_at = -np.sqrt(1.0 / np.max(np.linalg.eigvalsh(want_q), axis=-1))
+    if EIGVALSH_EXACT:
+        assert np.array_equal(at_centre, want_at)
+    v2 = np.square(vel).sum(-1)
+    assert np.array_equal(v2_safe, np.where(v2 > 0, v2, 1.0))

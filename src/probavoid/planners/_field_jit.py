@@ -252,3 +252,145 @@ def field_choice(
         if out[i] < out[best_i]:
             best_i = i
     return best_i
+
+
+#: LAPACK's relative machine precision (``dlamch('E')``) and its square.
+_EPS = 2.0**-53
+_EPS2 = _EPS * _EPS
+
+
+@njit(cache=True, inline="always")
+def largest_eigenvalue(a: float, b: float, c: float) -> float:
+    """The larger eigenvalue of the symmetric ``[[a, b], [b, c]]`` as
+    ``numpy.linalg.eigvalsh`` computes it (LAPACK's ``dsyevd``: for ``n = 2``, ``dsterf``'s
+    two tests for a negligible off-diagonal, then ``dlae2``)."""
+    if b == 0.0 or abs(b) <= (math.sqrt(abs(a)) * math.sqrt(abs(c))) * _EPS:
+        return a if a >= c else c
+    e2 = b * b
+    if abs(e2) <= _EPS2 * abs(a * c):
+        return a if a >= c else c
+    rte = math.sqrt(e2)
+    sm = a + c
+    adf = abs(a - c)
+    ab = abs(rte + rte)
+    if abs(a) > abs(c):
+        acmx, acmn = a, c
+    else:
+        acmx, acmn = c, a
+    if adf > ab:
+        rt = adf * math.sqrt(1.0 + (ab / adf) ** 2)
+    elif adf < ab:
+        rt = ab * math.sqrt(1.0 + (adf / ab) ** 2)
+    else:
+        rt = ab * math.sqrt(2.0)
+    if sm < 0:
+        rt1 = 0.5 * (sm - rt)
+    elif sm > 0:
+        rt1 = 0.5 * (sm + rt)
+    else:
+        return 0.5 * rt
+    rt2 = (acmx / rt1) * acmn - (rte / rt1) * rte
+    return rt1 if rt1 >= rt2 else rt2
+
+
+@njit(cache=True)
+def largest_eigenvalues(q: FloatArray) -> FloatArray:
+    """``(n,)`` :func:`largest_eigenvalue` of each symmetric ``q (n, 2, 2)`` (its lower
+    triangle, as ``eigvalsh`` reads it)."""
+    out = np.empty(q.shape[0])
+    for i in range(q.shape[0]):
+        out[i] = largest_eigenvalue(q[i, 0, 0], q[i, 1, 0], q[i, 1, 1])
+    return out
+
+
+@njit(cache=True)
+def region_shapes(
+    pos: FloatArray, vel: FloatArray, cov: FloatArray, hs: FloatArray, top: FloatArray,
+    k: float, cap: bool, radius: float, eps_cov: float, minor_ratio: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """What ``PredictivePlanner._region_repulsion`` hands :func:`region_repulsion`, from
+    the regions of ``obstacle_regions`` before their cap (``pos, vel (N, 2)``, ``cov
+    (N, H, 2, 2)`` at the horizons ``hs (H,)``, the fastest steps ``top (N,)``): with
+    ``cap``, each principal standard deviation capped at ``h top / k``
+    (``cap_covariance``, its axes by ``region.principal_axes``), then grown by ``radius``
+    (``inflated_shape``, ``eps_cov`` on the diagonal) and inverted (``_inverse_2x2``): the
+    inverse shapes ``(N, H, 2, 2)``, the centres ``pos + h vel (N, H, 2)``, the clearance
+    of a point at a centre ``(N, H)`` (minus the major semi-axis, LAPACK's eigenvalue)
+    and ``|v|^2`` (1 where 0) ``(N,)``."""
+    n, n_h = cov.shape[0], cov.shape[1]
+    q_inv = np.empty((n, n_h, 2, 2))
+    centre = np.empty((n, n_h, 2))
+    at_centre = np.empty((n, n_h))
+    v2_safe = np.empty(n)
+    kk = k * k
+    for o in range(n):
+        v2 = vel[o, 0] * vel[o, 0] + vel[o, 1] * vel[o, 1]
+        v2_safe[o] = v2 if v2 > 0 else 1.0
+        for j in range(n_h):
+            a, b, d = cov[o, j, 0, 0], cov[o, j, 0, 1], cov[o, j, 1, 1]
+            b10 = cov[o, j, 1, 0]
+            if cap:  # cap_covariance
+                half_tr = 0.5 * (a + d)
+                half_diff = 0.5 * (a - d)
+                rad = np.hypot(half_diff, b)
+                lam1 = maximum(half_tr + rad, 0.0)
+                det = a * d - b * b
+                safe = lam1 if lam1 > 0 else 1.0
+                lam2 = maximum(det, 0.0) / safe if lam1 > 0 else 0.0
+                lam2 = 0.0 if lam2 <= minor_ratio * lam1 else minimum(lam2, lam1)
+                r = rad if rad > 0 else 1.0
+                p, q = half_diff / r, b / r
+                vx = 1.0 + p if half_diff >= 0 else q
+                vy = q if half_diff >= 0 else 1.0 - p
+                sign = -1.0 if vx < 0 else 1.0
+                norm = math.sqrt(vx * vx + vy * vy)
+                m0, m1 = sign * vx / norm, sign * vy / norm
+                std = hs[j] * top[o] / k
+                limit = std * std
+                l1, l2 = minimum(lam1, limit), minimum(lam2, limit)
+                u00, u01, u10, u11 = m0 * m0, m0 * m1, m1 * m0, m1 * m1
+                a = l1 * u00 + l2 * (1.0 - u00)
+                b = l1 * u01 + l2 * (0.0 - u01)
+                b10 = l1 * u10 + l2 * (0.0 - u10)
+                d = l1 * u11 + l2 * (1.0 - u11)
+            # inflated_shape
+            c00, c01, c10, c11 = a * kk, b * kk, b10 * kk, d * kk
+            s = math.sqrt(0.5 * maximum(c00 + c11, 0.0))
+            f = radius / (s if s > 0 else 1.0) if s > 0 else 0.0
+            rr, sr = radius * radius, s * radius
+            q00 = (((c00 + rr * 1.0) + f * c00) + sr * 1.0) + eps_cov * 1.0
+            q01 = (((c01 + rr * 0.0) + f * c01) + sr * 0.0) + eps_cov * 0.0
+            q10 = (((c10 + rr * 0.0) + f * c10) + sr * 0.0) + eps_cov * 0.0
+            q11 = (((c11 + rr * 1.0) + f * c11) + sr * 1.0) + eps_cov * 1.0
+            # _inverse_2x2
+            det = q00 * q11 - q01 * q10
+            i00, i01, i10, i11 = q11 / det, -q01 / det, -q10 / det, q00 / det
+            q_inv[o, j, 0, 0], q_inv[o, j, 0, 1] = i00, i01
+            q_inv[o, j, 1, 0], q_inv[o, j, 1, 1] = i10, i11
+            centre[o, j, 0] = pos[o, 0] + hs[j] * vel[o, 0]
+            centre[o, j, 1] = pos[o, 1] + hs[j] * vel[o, 1]
+            at_centre[o, j] = -math.sqrt(1.0 / largest_eigenvalue(i00, i10, i11))
+    return q_inv, centre, at_centre, v2_safe
+
+
+def _eigvalsh_probe() -> bool:
+    """Whether :func:`largest_eigenvalue` is ``numpy.linalg.eigvalsh``'s on a probe set
+    (this numpy's LAPACK): every scale, thin and round, diagonal and equal-diagonal."""
+    rng = np.random.default_rng(20261225)
+    n = 4096
+    l1 = 10.0 ** rng.uniform(-4, 4, n)
+    l2 = l1 * 10.0 ** rng.uniform(-10, 0, n)
+    th = rng.uniform(0, np.pi, n)
+    c, s = np.cos(th), np.sin(th)
+    q = np.empty((n, 2, 2))
+    q[:, 0, 0] = l1 * c * c + l2 * s * s
+    q[:, 1, 1] = l1 * s * s + l2 * c * c
+    q[:, 0, 1] = q[:, 1, 0] = (l1 - l2) * c * s
+    q[: n // 8, 0, 1] = q[: n // 8, 1, 0] = 0.0
+    q[n // 8 : n // 4, 1, 1] = q[n // 8 : n // 4, 0, 0]
+    return bool(np.array_equal(largest_eigenvalues(q), np.linalg.eigvalsh(q).max(axis=-1)))
+
+
+#: Whether the compiled largest eigenvalue reproduces this numpy's (its LAPACK's) on the
+#: probe set; if not, the planner takes the clearance at a centre from numpy.
+EIGVALSH_EXACT = _eigvalsh_probe()

@@ -511,6 +511,17 @@ class PredictivePlanner(Planner):
         covariances ``(N, H, 2, 2)`` at the ``horizons (H,)`` (steps), the fastest observed
         step ``(N,)`` (metres, with ``reach_margin``) and the one-step reach disc of the
         safety check: its offset from the position ``(N, 2)`` and radius ``(N,)``."""
+        pos, vel, cov, top, disc_c, disc_r = self._uncapped_regions(histories, horizons, dt)
+        if self.reach_cap:
+            # No obstacle gets farther in h steps than h times its fastest observed step.
+            hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
+            cov = cap_covariance(cov, hs[None, :] * top[:, None] / self.k)
+        return pos, vel, cov, top, disc_c, disc_r
+
+    def _uncapped_regions(
+        self, histories: list[FloatArray], horizons: ArrayLike, dt: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`obstacle_regions` before the reach cap."""
         n = len(histories)
         vel = np.empty((n, 2))
         hs = np.asarray(horizons, dtype=np.float64).reshape(-1)
@@ -530,9 +541,6 @@ class PredictivePlanner(Planner):
                 cov[idx] = cov[idx] + (spread**2)[None, :, None, None] * np.eye(2)
             elif self.adaptive and stacked.shape[1] >= 4:
                 self._drift_model(idx, stacked, hs, vel, cov)
-        if self.reach_cap:
-            # No obstacle gets farther in h steps than h times its fastest observed step.
-            cov = cap_covariance(cov, hs[None, :] * top[:, None] / self.k)
         return pos, vel, cov, top, disc_c, disc_r
 
     def planning_regions(self, histories: list[FloatArray], dt: float) -> PlanningRegions:
@@ -857,8 +865,8 @@ class PredictivePlanner(Planner):
                              "for this step")
         rep = viol = cost
         if histories:
-            pos, vel, cov, _, disc_c, disc_r = self.obstacle_regions(histories, hs, dt)
-            rep = self._region_repulsion(sampled, hs, pos, vel, cov, dt, done)
+            pos, vel, cov, top, disc_c, disc_r = self._uncapped_regions(histories, hs, dt)
+            rep = self._compiled_repulsion(sampled, hs, pos, vel, cov, top, dt, done)
             if self.safety:
                 ts = np.arange(sweep.shape[1], dtype=np.float64) / (sweep.shape[1] - 1)
                 viol = sweep_violation(sweep, np.ascontiguousarray(pos),
@@ -1031,6 +1039,38 @@ class PredictivePlanner(Planner):
             bool(self.bounded), self._weights(hs, dt) if weighted else hs,
             weighted, np.ascontiguousarray(done) if masked else np.zeros((1, 1), dtype=bool),
             masked,
+        ), dtype=np.float64)  # (C,)  # fmt: skip
+
+    def _compiled_repulsion(
+        self, path: FloatArray, hs: FloatArray, pos: FloatArray, vel: FloatArray,
+        cov: FloatArray, top: FloatArray, dt: float, done: NDArray[np.bool_],
+    ) -> FloatArray:  # fmt: skip
+        """:meth:`_region_repulsion` of :meth:`_uncapped_regions`' regions (the reach cap
+        applied here), what depends on the obstacles alone compiled too
+        (:func:`probavoid.planners._field_jit.region_shapes`; the clearance at a centre
+        from numpy's ``eigvalsh`` where the compiled eigenvalue is not LAPACK's)."""
+        from probavoid.planners._field_jit import (
+            EIGVALSH_EXACT,
+            region_repulsion,
+            region_shapes,
+        )
+        from probavoid.region import MINOR_AXIS_RATIO
+
+        info = self.info
+        r_sum = info.robot_radius + info.obstacle_radius if self.inflate else 0.0
+        radius = r_sum + self.margin
+        q_inv, centre, at_centre, v2_safe = region_shapes(
+            np.ascontiguousarray(pos), np.ascontiguousarray(vel), np.ascontiguousarray(cov),
+            hs, np.ascontiguousarray(top), float(self.k), bool(self.reach_cap), float(radius),
+            _EPS_COV, MINOR_AXIS_RATIO)  # fmt: skip
+        if not EIGVALSH_EXACT:
+            at_centre = -np.sqrt(1.0 / np.max(np.linalg.eigvalsh(q_inv), axis=-1))
+        weighted = bool(self.time_weight)
+        return np.asarray(region_repulsion(
+            path, centre, vel, q_inv, at_centre, bool(self.pass_behind and self.ahead_m > 0),
+            self.ahead_m / (info.speed * dt), v2_safe, float(self.influence),
+            max(float(radius), 1e-9), bool(self.bounded),
+            self._weights(hs, dt) if weighted else hs, weighted, done, True,
         ), dtype=np.float64)  # (C,)  # fmt: skip
 
     def _weights(self, hs: FloatArray, dt: float) -> FloatArray:
