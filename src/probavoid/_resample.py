@@ -38,51 +38,73 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray, lo: int, hi: int) -> float
 
 
 @njit(cache=True)
-def resample_tracks(
-    times: FloatArray, px: FloatArray, py: FloatArray, starts: NDArray[np.intp],
-    ends: NDArray[np.intp], counts: NDArray[np.intp], offsets: NDArray[np.intp],
-    t_ref: float, dt: float, max_extrapolation: float, latest: float, snap: float,
-) -> FloatArray:  # fmt: skip
-    """Every track's history ``(sum(counts), 2)``, track ``k`` at rows ``offsets[k] :
-    offsets[k] + counts[k]``, from its observations ``times / px / py[starts[k]:ends[k]]``
-    (:meth:`probavoid.tracker.Tracker._resample`)."""
-    out = np.empty((offsets[-1] + counts[-1] if counts.size else 0, 2))
-    for k in range(starts.size):
-        lo, hi = starts[k], ends[k]
-        n = counts[k]
-        last = hi - 1
-        last_t = times[last]
-        vx = vy = 0.0
-        if hi - lo >= 2 and times[last] > times[last - 1]:
-            gap = times[last] - times[last - 1]
-            vx = (px[last] - px[last - 1]) / gap
-            vy = (py[last] - py[last - 1]) / gap
-        unseen = latest - last_t
-        for i in range(n):
-            s = t_ref - dt * float(n - 1 - i)
-            # np.searchsorted(times, s) (side left) within the track
-            a, b = lo, hi
-            while a < b:
-                mid = (a + b) // 2
-                if times[mid] < s:
-                    a = mid + 1
-                else:
-                    b = mid
-            idx = a - lo
-            for cand in (idx - 1, idx):
-                c = lo + min(max(cand, 0), hi - lo - 1)
-                if abs(times[c] - s) <= snap * dt:
-                    s = times[c]
-            s = max(s, times[lo])
-            row = offsets[k] + i
-            if s <= last_t:
-                out[row, 0] = _interp(s, times, px, lo, hi)
-                out[row, 1] = _interp(s, times, py, lo, hi)
+def _resample_track(
+    times: FloatArray, px: FloatArray, py: FloatArray, lo: int, hi: int, n: int,
+    first_row: int, out: FloatArray, t_ref: float, dt: float, max_extrapolation: float,
+    latest: float, snap: float,
+) -> None:  # fmt: skip
+    """One track's history into ``out[first_row : first_row + n]`` from its observations
+    ``times / px / py[lo:hi]`` (:meth:`probavoid.tracker.Tracker._resample`)."""
+    last = hi - 1
+    last_t = times[last]
+    vx = vy = 0.0
+    if hi - lo >= 2 and times[last] > times[last - 1]:
+        gap = times[last] - times[last - 1]
+        vx = (px[last] - px[last - 1]) / gap
+        vy = (py[last] - py[last - 1]) / gap
+    unseen = latest - last_t
+    for i in range(n):
+        s = t_ref - dt * float(n - 1 - i)
+        # np.searchsorted(times, s) (side left) within the track
+        a, b = lo, hi
+        while a < b:
+            mid = (a + b) // 2
+            if times[mid] < s:
+                a = mid + 1
             else:
-                ahead = min(s - last_t, max_extrapolation + unseen)
-                out[row, 0] = px[last] + ahead * vx
-                out[row, 1] = py[last] + ahead * vy
-    return out
+                b = mid
+        idx = a - lo
+        for cand in (idx - 1, idx):
+            c = lo + min(max(cand, 0), hi - lo - 1)
+            if abs(times[c] - s) <= snap * dt:
+                s = times[c]
+        s = max(s, times[lo])
+        row = first_row + i
+        if s <= last_t:
+            out[row, 0] = _interp(s, times, px, lo, hi)
+            out[row, 1] = _interp(s, times, py, lo, hi)
+        else:
+            ahead = min(s - last_t, max_extrapolation + unseen)
+            out[row, 0] = px[last] + ahead * vx
+            out[row, 1] = py[last] + ahead * vy
+
+
+@njit(cache=True)
+def resample_rows(
+    times: FloatArray, pos: FloatArray, rows: NDArray[np.intp], lo: NDArray[np.intp],
+    hi: NDArray[np.intp], max_history: int, t_ref: float, dt: float,
+    max_extrapolation: float, latest: float, snap: float,
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:  # fmt: skip
+    """Every track's history, the tracker's store read in place: track ``k``'s
+    observations are ``times[rows[k], lo[k]:hi[k]]`` and ``pos[rows[k], lo[k]:hi[k]]``.
+    Returns the histories end to end ``(sum(counts), 2)`` (track ``k`` at ``offsets[k] :
+    offsets[k] + counts[k]``), ``offsets`` and ``counts``: each track's samples back from
+    ``t_ref`` to its first observation, at most ``max_history``."""
+    n = rows.shape[0]
+    counts = np.empty(n, dtype=np.intp)
+    offsets = np.empty(n, dtype=np.intp)
+    total = 0
+    for k in range(n):
+        span = t_ref - times[rows[k], lo[k]]
+        counts[k] = min(max_history, int(np.floor(span / dt + snap)) + 1)
+        offsets[k] = total
+        total += counts[k]
+    out = np.empty((total, 2))
+    for k in range(n):
+        r = rows[k]
+        _resample_track(times[r], pos[r, :, 0], pos[r, :, 1], lo[k], hi[k], counts[k],
+                        offsets[k], out, t_ref, dt, max_extrapolation, latest, snap)  # fmt: skip
+    return out, offsets, counts
 
 
 def resample_reference(

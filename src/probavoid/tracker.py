@@ -71,49 +71,90 @@ class _ConstantVelocity:
         return np.array(self.x[:2])
 
 
+class _Store:
+    """Every track's observations in one pair of arrays, a row per track: times ``(rows,
+    capacity)`` and positions ``(rows, capacity, 2)``, so that the resampling reads them
+    all in place, in one compiled call. Rows are handed out and taken back; either array
+    doubles when it runs out."""
+
+    __slots__ = ("t", "q", "_free")
+
+    def __init__(self, rows: int = 16, capacity: int = 32) -> None:
+        self.t = np.empty((rows, capacity))
+        self.q = np.empty((rows, capacity, 2))
+        self._free = list(range(rows - 1, -1, -1))
+
+    def take(self) -> int:
+        """A free row."""
+        if not self._free:
+            rows, cap = self.t.shape
+            self.t = np.concatenate([self.t, np.empty((rows, cap))])
+            self.q = np.concatenate([self.q, np.empty((rows, cap, 2))])
+            self._free = list(range(2 * rows - 1, rows - 1, -1))
+        return self._free.pop()
+
+    def give_back(self, row: int) -> None:
+        self._free.append(row)
+
+    def widen(self) -> None:
+        """Twice the columns, every row kept."""
+        rows, cap = self.t.shape
+        t, q = np.empty((rows, 2 * cap)), np.empty((rows, 2 * cap, 2))
+        t[:, :cap], q[:, :cap] = self.t, self.q
+        self.t, self.q = t, q
+
+
 class _Track:
-    """One track's observations, oldest first: times ``(n,)`` and positions ``(n, 2)`` in
-    growable arrays (appending and dropping the oldest are O(1); :meth:`times` and
-    :meth:`positions` are views, so resampling copies nothing)."""
+    """One track's observations, oldest first: times ``(n,)`` and positions ``(n, 2)``,
+    the columns ``lo:hi`` of its row of a :class:`_Store` (appending and dropping the
+    oldest are O(1); :meth:`times` and :meth:`positions` are views). :meth:`release` gives
+    the row back."""
 
-    __slots__ = ("_t", "_q", "_lo", "_hi", "last_time", "last_x", "last_y")
+    __slots__ = ("_store", "row", "lo", "hi", "last_time", "last_x", "last_y")
 
-    def __init__(self, capacity: int = 32) -> None:
-        self._t = np.empty(capacity)
-        self._q = np.empty((capacity, 2))
-        self._lo = self._hi = 0
+    def __init__(self, store: _Store) -> None:
+        self._store = store
+        self.row = store.take()
+        self.lo = self.hi = 0
         #: The newest observation, as Python floats (read at every frame).
         self.last_time = self.last_x = self.last_y = math.nan
 
     def __len__(self) -> int:
-        return self._hi - self._lo
+        return self.hi - self.lo
 
     def append(self, t: float, q: FloatArray) -> None:
-        if self._hi == self._t.shape[0]:
-            n = self._hi - self._lo
-            cap = self._t.shape[0] if 2 * n <= self._t.shape[0] else 2 * self._t.shape[0]
-            t_new, q_new = np.empty(cap), np.empty((cap, 2))
-            t_new[:n], q_new[:n] = self._t[self._lo : self._hi], self._q[self._lo : self._hi]
-            self._t, self._q, self._lo, self._hi = t_new, q_new, 0, n
-        self._t[self._hi] = t
-        self._q[self._hi] = q
-        self._hi += 1
-        self.last_time, (self.last_x, self.last_y) = float(t), self._q[self._hi - 1].tolist()
+        st, row = self._store, self.row
+        if self.hi == st.t.shape[1]:
+            n = self.hi - self.lo
+            if 2 * n <= st.t.shape[1]:  # the dropped half makes room: move down
+                st.t[row, :n] = st.t[row, self.lo : self.hi]
+                st.q[row, :n] = st.q[row, self.lo : self.hi]
+                self.lo, self.hi = 0, n
+            else:
+                st.widen()
+        st.t[row, self.hi] = t
+        st.q[row, self.hi] = q
+        self.hi += 1
+        self.last_time, (self.last_x, self.last_y) = float(t), st.q[row, self.hi - 1].tolist()
 
     def clear(self) -> None:
-        self._lo = self._hi = 0
+        self.lo = self.hi = 0
+
+    def release(self) -> None:
+        self._store.give_back(self.row)
 
     def drop_before(self, t: float, horizon: float) -> None:
         """Drop the oldest observations while the next one is ``horizon`` or more before
         ``t`` (keep what the longest history can reach, plus one observation before it)."""
-        while self._lo + 1 < self._hi and t - self._t[self._lo + 1] >= horizon:
-            self._lo += 1
+        times = self._store.t[self.row]
+        while self.lo + 1 < self.hi and t - times[self.lo + 1] >= horizon:
+            self.lo += 1
 
     def times(self) -> FloatArray:
-        return self._t[self._lo : self._hi]
+        return self._store.t[self.row, self.lo : self.hi]
 
     def positions(self) -> FloatArray:
-        return self._q[self._lo : self._hi]
+        return self._store.q[self.row, self.lo : self.hi]
 
 
 @dataclass
@@ -225,6 +266,7 @@ class Tracker:
         #: Counts of what :meth:`update` took, dropped and repaired (:class:`TrackerStats`).
         self.stats = TrackerStats()
         self._tracks: dict[Hashable, _Track] = {}
+        self._store = _Store()
         self._visible: list[Hashable] = []
         self._t: float | None = None
         self._last_frame: dict[Hashable, FloatArray] = {}
@@ -243,6 +285,7 @@ class Tracker:
     def reset(self) -> None:
         """Forget every track."""
         self._tracks.clear()
+        self._store = _Store()
         self._filters.clear()
         self._visible = []
         self._t = None
@@ -286,14 +329,14 @@ class Tracker:
         horizon = (self.max_history + 1) * self.dt + self.forget_after
         for oid in list(self._tracks):
             if t - self._tracks[oid].last_time > self.forget_after + _TIME_SNAP * self.dt:
-                del self._tracks[oid]  # gone: a later sighting is a new track
+                self._tracks.pop(oid).release()  # gone: a later sighting is a new track
                 self._filters.pop(oid, None)
                 if oid in frame:
                     self.stats.reused_ids += 1
         for oid, q in frame.items():
             track = self._tracks.get(oid)
             if track is None:
-                track = self._tracks[oid] = _Track()
+                track = self._tracks[oid] = _Track(self._store)
             elif len(track):
                 gap = t - track.last_time
                 qx, qy = q.tolist()
@@ -378,21 +421,13 @@ class Tracker:
         docstring), in one compiled pass (:mod:`probavoid._resample`)."""
         if not ids:
             return []
-        from probavoid._resample import resample_tracks
+        from probavoid._resample import resample_rows
 
-        tracks = [self._tracks[oid] for oid in ids]
-        times = np.concatenate([tr.times() for tr in tracks])
-        pos = np.concatenate([tr.positions() for tr in tracks])
-        sizes = np.array([len(tr) for tr in tracks], dtype=np.intp)
-        ends = np.cumsum(sizes)
-        starts = ends - sizes
-        spans = t_ref - times[starts]
-        counts = np.minimum(self.max_history,
-                            np.floor(spans / self.dt + _TIME_SNAP).astype(np.intp) + 1)
-        offsets = np.cumsum(counts) - counts
+        at = np.array([(tr.row, tr.lo, tr.hi) for tr in map(self._tracks.__getitem__, ids)],
+                      dtype=np.intp)  # fmt: skip
         latest = self._t if self._t is not None else t_ref
-        out = resample_tracks(times, np.ascontiguousarray(pos[:, 0]),
-                              np.ascontiguousarray(pos[:, 1]), starts, ends, counts, offsets,
-                              float(t_ref), self.dt, self.max_extrapolation, float(latest),
-                              _TIME_SNAP)  # fmt: skip
+        st = self._store
+        out, offsets, counts = resample_rows(
+            st.t, st.q, at[:, 0], at[:, 1], at[:, 2], self.max_history, float(t_ref), self.dt,
+            self.max_extrapolation, float(latest), _TIME_SNAP)  # fmt: skip
         return [out[o : o + c] for o, c in zip(offsets.tolist(), counts.tolist(), strict=True)]
