@@ -97,6 +97,25 @@ def _odom(ctl: Controller, t: float, x: float = 0.0, *, now: float | None = None
                  t if now is None else now)
 
 
+@pytest.mark.parametrize(("options", "out"), [
+    ({}, {m.TWIST_TYPE, m.MARKER_ARRAY_TYPE}),
+    ({"topics": {"cmd_vel_stamped": True, "regions": None,
+                 "people_type": "geometry_msgs/msg/PoseArray"}}, {m.TWIST_STAMPED_TYPE}),
+])
+def test_the_warm_up_passes_every_message_type_of_the_node_through_its_codec(
+        monkeypatch, options, out):
+    """rosbags builds a type's codec on its first message (14-31 ms here, enough for a late
+    first command): the warm-up takes every type the node reads and writes through it."""
+    seen: list[tuple[str, ...]] = []
+    ctl = Controller(parse_config({"planner": {"name": "paper"}, **options}))
+    monkeypatch.setattr(m, "warm_up", lambda *types: seen.append(types))
+    ctl.warm_up()
+    inputs = {typename for _, typename in ctl.inputs.values()}
+    assert len(seen) == 1 and set(seen[0]) == inputs | out
+    monkeypatch.undo()
+    m.warm_up(*seen[0])  # every one of them has a sample that round-trips
+
+
 def test_odometry_with_fresh_inputs_gives_a_planned_forward_command():
     ctl = _ready()
     cmd = _odom(ctl, 0.05)

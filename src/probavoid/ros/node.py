@@ -150,14 +150,20 @@ class Controller:
         self._logged: set[str] = set()
 
     def warm_up(self) -> None:
-        """Plan on made-up crowds of 0, 1 and 3 people, then forget them: a planner's
-        compiled code is compiled, or loaded, on its first calls of each kind. The
+        """Pass a message of each type the node reads or writes through its codec
+        (:func:`probavoid.ros.messages.warm_up`), plan on made-up crowds of 0, 1 and 3
+        people, then forget them: a planner's compiled code is compiled, or loaded, on its
+        first calls of each kind. The
         predictive planner hands off to the sampled one in some situations (measured: its
         first hand-off, on tracks not seen for 0.45 s, stalled the node 0.75 s mid-run,
         importing the sampled futures' compiled code), so that one is warmed up too."""
         import probavoid as pa
 
         c = self.config
+        t = c.topics
+        m.warm_up(*(typename for _, typename in self.inputs.values()),
+                  m.TWIST_STAMPED_TYPE if t.cmd_vel_stamped else m.TWIST_TYPE,
+                  *((m.MARKER_ARRAY_TYPE,) if t.regions is not None else ()))  # fmt: skip
         dt = c.planner.dt
         loops = [self.planner]
         if c.planner.name == "predictive":
