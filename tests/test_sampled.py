@@ -412,3 +412,36 @@ def test_a_unicycles_compiled_mpc_step_is_the_numpy_paths(seed, n, limits, noise
                                                              slow._best_step)
         assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
         state = np.asarray(m_fast.step(state, got, 0.25))
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 12),
+       noise=st.sampled_from([0.0, 0.05]), deadline_s=st.sampled_from([0.0, 1.0, 10.0]),
+       steps=st.integers(1, 4), dt=st.sampled_from([0.25, 0.4]))
+def test_the_compiled_mpc_step_without_a_model_is_the_numpy_paths(seed, n, noise, deadline_s,
+                                                                   steps, dt):
+    """The sampled MPC's step without a robot model, in one compiled call, against its numpy
+    path (which walls take): the same next positions, bit for bit, the same draws from the
+    generator and the same watchdog clock, over a few steps of a moving crowd."""
+    from probavoid._vecmath import EXACT
+
+    rng = np.random.default_rng(seed)
+    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
+                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
+             + rng.uniform(-4, 4, 2) for _ in range(n)]  # fmt: skip
+    x, goal = rng.uniform(-1, 1, 2), rng.uniform(-5, 5, 2)
+    fast, slow = (SampledPlanner(deadline_s=deadline_s, futures=8) for _ in range(2))
+    for p in (fast, slow):
+        p.reset(EpisodeInfo(dt=dt, speed=1.0, robot_radius=0.3, position_noise=noise))
+    for k in range(steps):
+        moved = [h + 0.1 * k for h in hists]
+        got = fast._plan(x, goal, moved, dt)
+        want = slow._numpy_plan(x, goal, moved, dt)
+        if EXACT:
+            assert np.array_equal(got, want)
+        else:
+            np.testing.assert_allclose(got, want, atol=1e-9)
+        assert (fast._step, fast._best, fast._best_step) == (slow._step, slow._best,
+                                                             slow._best_step)
+        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+        x = got

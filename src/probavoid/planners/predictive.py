@@ -977,11 +977,11 @@ class PredictivePlanner(Planner):
     ) -> tuple[FloatArray, FloatArray]:
         """Summed bounded repulsion ``(C,)`` and first-step safety violation ``(C,)``."""
         hs = self.horizon_samples(self.horizon_steps(dt))
-        pos, vel, cov, _, disc_c, disc_r = self.obstacle_regions(histories, hs, dt)
+        pos, vel, cov, top, disc_c, disc_r = self._uncapped_regions(histories, hs, dt)
         # Look-ahead: the robot's rollout (the candidate velocity for hold steps, then
         # straight to the goal).
         path = self.rollout(x, goal, cand, hs, dt)  # (C, H, 2)
-        rep = self._region_repulsion(path, hs, pos, vel, cov, dt)
+        rep = self._compiled_repulsion(np.ascontiguousarray(path), hs, pos, vel, cov, top, dt)
         # Safety, worst case over the first step: the obstacle may end anywhere in its
         # reach disc (centre p + c, radius r); the robot's swept distance must keep both
         # radii plus safe_margin: min_t |rel0 + t (delta - c)| - t r >= R, sampled.
@@ -1043,7 +1043,7 @@ class PredictivePlanner(Planner):
 
     def _compiled_repulsion(
         self, path: FloatArray, hs: FloatArray, pos: FloatArray, vel: FloatArray,
-        cov: FloatArray, top: FloatArray, dt: float, done: NDArray[np.bool_],
+        cov: FloatArray, top: FloatArray, dt: float, done: NDArray[np.bool_] | None = None,
     ) -> FloatArray:  # fmt: skip
         """:meth:`_region_repulsion` of :meth:`_uncapped_regions`' regions (the reach cap
         applied here), what depends on the obstacles alone compiled too
@@ -1070,7 +1070,8 @@ class PredictivePlanner(Planner):
             path, centre, vel, q_inv, at_centre, bool(self.pass_behind and self.ahead_m > 0),
             self.ahead_m / (info.speed * dt), v2_safe, float(self.influence),
             max(float(radius), 1e-9), bool(self.bounded),
-            self._weights(hs, dt) if weighted else hs, weighted, done, True,
+            self._weights(hs, dt) if weighted else hs, weighted,
+            np.zeros((1, 1), dtype=bool) if done is None else done, done is not None,
         ), dtype=np.float64)  # (C,)  # fmt: skip
 
     def _weights(self, hs: FloatArray, dt: float) -> FloatArray:

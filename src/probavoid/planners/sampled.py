@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -99,6 +99,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 DEADLINE_COST = 1e3  # more than any plan's distance plus risk in these scenes
+_TAUS = np.linspace(0.0, 1.0, 21)  # the fractions of a straight first step checked
+_TAUS.flags.writeable = False
 
 
 def plan_hits(plans: FloatArray, futures: FloatArray, reach: float, gamma: float) -> FloatArray:
@@ -173,7 +175,7 @@ def first_step_clearance(
 
     return np.asarray(_hits.first_step_clearance(
         np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(first, dtype=np.float64),
-        pos, disc_c, disc_r, np.linspace(0.0, 1.0, 21)))  # fmt: skip
+        pos, disc_c, disc_r, _TAUS))  # fmt: skip
 
 def path_disc_clearance(
     path: FloatArray, pos: FloatArray, disc_c: FloatArray, disc_r: FloatArray
@@ -474,6 +476,14 @@ class SampledPlanner(Planner):
     def _plan(
         self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
     ) -> FloatArray:
+        if self._walls is None:  # compiled, the same numbers
+            return self._compiled_plan(x, goal, histories, dt)
+        return self._numpy_plan(x, goal, histories, dt)
+
+    def _numpy_plan(
+        self, x: FloatArray, goal: FloatArray, histories: list[FloatArray], dt: float
+    ) -> FloatArray:
+        """:meth:`_plan` in numpy: with walls, and the compiled path's reference."""
         step = self.info.speed * dt
         plans = robot_plans(x, goal, step, self.steps(dt), self.headings, self.holds)
         first = np.stack(np.broadcast_arrays(x, plans[:, 1]), axis=1)  # (P, 2, 2)
@@ -512,6 +522,49 @@ class SampledPlanner(Planner):
                                step_dt, 20)  # (lattice + 1, S + 1, 2)  # fmt: skip
         return np.array(first[self._choose(s[:2], g, plans, path, hist, step_dt, rows)])
 
+    def _kernel_inputs(
+        self, x: FloatArray, goal: FloatArray, hist: list[FloatArray], dt: float, steps: int
+    ) -> tuple[Any, ...]:
+        """The arguments the compiled costs (:func:`probavoid.planners._mpc_jit.plan_costs`)
+        take after the plans and the goal, the last the SVML flag: the futures drawn from
+        the generator as :meth:`futures` draws them, the watchdog's clock advanced as
+        :meth:`misses_deadline` advances it."""
+        from probavoid._vecmath import SVML
+
+        points, starts, lengths = concat_histories(hist)
+        # future_laws' kinds: moves seen within the window, at most 2
+        u, jitter, slot = self._draws(np.minimum(np.minimum(lengths, self.window + 1) - 1, 2),
+                                      steps)  # fmt: skip
+        ahead = self._deadline_steps(x, goal, steps, dt) if self.deadline_s > 0 else None
+        lo, hi = ahead if ahead is not None else (0, 0)
+        info = self.info
+        return (info.speed * dt, ahead is not None, lo, hi, self._best - self.progress_m,
+                DEADLINE_COST, points, starts, lengths, int(self.window),
+                float(info.position_noise), u, jitter, slot, self.unknown_speed * dt,
+                info.robot_radius + info.obstacle_radius + self.margin, self.gamma, self.lam,
+                SVML)  # fmt: skip
+
+    def _compiled_plan(
+        self, x: FloatArray, goal: FloatArray, hist: list[FloatArray], dt: float
+    ) -> FloatArray:
+        """:meth:`_plan` without walls, in one compiled call
+        (:func:`probavoid.planners._mpc_jit.holonomic_choice`)."""
+        from probavoid._vecmath import SVML
+        from probavoid.planners._mpc_jit import holonomic_choice
+
+        steps = self.steps(dt)
+        move, k, t, held_steps = _plan_moves(self.info.speed * dt, steps, self.headings,
+                                             self.holds)  # fmt: skip
+        costs = self._kernel_inputs(x, goal, hist, dt, steps)
+        disc_window, *disc_args = self._reach.kernel_args(dt)
+        info = self.info
+        choice: Any = holonomic_choice  # (mypy cannot count the unpacked arguments)
+        best_plan, plans = choice(
+            np.ascontiguousarray(x, dtype=np.float64), goal, move, k, t, held_steps,
+            *costs[:-1], disc_window, np.array(disc_args),
+            info.robot_radius + info.obstacle_radius + 1e-3, _TAUS, SVML)  # fmt: skip
+        return np.array(plans[best_plan, 1])
+
     def _unicycle_command(
         self, model: Unicycle, s: FloatArray, g: FloatArray, hist: list[FloatArray],
         dt: float, turns: int,
@@ -524,23 +577,14 @@ class SampledPlanner(Planner):
         from probavoid.robot.models import _MAX_CHORDS
 
         steps = self.steps(dt)
-        points, starts, lengths = concat_histories(hist)
-        # future_laws' kinds: moves seen within the window, at most 2
-        u, jitter, slot = self._draws(np.minimum(np.minimum(lengths, self.window + 1) - 1, 2),
-                                      steps)  # fmt: skip
-        ahead = self._deadline_steps(s[:2], g, steps, dt) if self.deadline_s > 0 else None
-        lo, hi = ahead if ahead is not None else (0, 0)
+        costs = self._kernel_inputs(s[:2], g, hist, dt, steps)
         lattice = np.ascontiguousarray(model._lattice(s, dt, 3, turns), dtype=np.float64)
-        holds = np.asarray(self.holds, dtype=np.float64)
-        limits = unicycle_limits(model)
-        info = self.info
         disc_window, *disc_args = self._reach.kernel_args(dt)
-        best, first, plans = unicycle_choice(
-            s, g, lattice, holds, dt, limits, steps, info.speed * dt, ahead is not None, lo,
-            hi, self._best - self.progress_m, DEADLINE_COST, points, starts, lengths,
-            int(self.window), float(info.position_noise), u, jitter, slot,
-            self.unknown_speed * dt, info.robot_radius + info.obstacle_radius + self.margin,
-            self.gamma, self.lam, disc_window, np.array(disc_args),
+        info = self.info
+        choice: Any = unicycle_choice  # (mypy cannot count the unpacked arguments)
+        best, first, plans = choice(
+            s, g, lattice, np.asarray(self.holds, dtype=np.float64), dt, unicycle_limits(model),
+            steps, *costs[:-1], disc_window, np.array(disc_args),
             info.robot_radius + info.obstacle_radius + 1e-3, 20, 1e-3, float(_MAX_CHORDS),
             SVML)  # fmt: skip
         if best < 0:
