@@ -3,7 +3,7 @@
 A transcription, in scalar loops, of the numpy path it replaced (``np.searchsorted``, the
 snap of sample times onto observation times, ``np.interp``, the extrapolation at the last
 velocity) with the same operations in the same order, so the two agree bit for bit
-(``tests/test_control.py`` checks it against :func:`resample_reference`).
+(``tests/test_resample.py`` checks it against :func:`resample_reference`).
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def resample_reference(
     times: FloatArray, pos: FloatArray, t_ref: float, dt: float, max_history: int,
     max_extrapolation: float, latest: float, snap: float,
 ) -> FloatArray:  # fmt: skip
-    """The numpy path: one track's history ``(n, 2)`` (what :func:`resample_tracks`
+    """The numpy path: one track's history ``(n, 2)`` (what :func:`resample_rows`
     transcribes; kept to test it)."""
     span = t_ref - times[0]
     n = min(max_history, int(np.floor(span / dt + snap)) + 1)
