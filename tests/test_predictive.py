@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from crowds import NumpyUnicycle, random_histories, random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -585,15 +586,9 @@ def test_a_unicycles_compiled_field_step_is_the_numpy_paths(seed, n, limits, opt
     from probavoid._vecmath import EXACT
     from probavoid.robot.models import Unicycle
 
-    class NumpyUnicycle(Unicycle):  # not `Unicycle` itself: the numpy path
-        pass
-
     rng = np.random.default_rng(seed)
-    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
-                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
-             + rng.uniform(-5, 5, 2) for _ in range(n)]  # fmt: skip
-    state = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-4, 4), rng.uniform(0, 1),
-                      rng.uniform(-1, 1)])  # fmt: skip
+    hists = random_histories(rng, n, 5.0)
+    state = random_state(rng)
     goal = rng.uniform(-5, 5, 2)
     planners = []
     for cls in (Unicycle, NumpyUnicycle):

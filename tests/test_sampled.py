@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from crowds import NumpyUnicycle, assert_same_mpc_step, random_histories, random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -379,18 +380,11 @@ def test_a_unicycles_compiled_mpc_step_is_the_numpy_paths(seed, n, limits, noise
     it replaced (the same planner on a subclass of Unicycle, which takes that path): the
     same commands, bit for bit, the same draws from the generator and the same
     watchdog clock, over a few steps of a moving crowd."""
-    from probavoid._vecmath import EXACT
     from probavoid.robot.models import Unicycle
 
-    class NumpyUnicycle(Unicycle):  # not `Unicycle` itself: the numpy path
-        pass
-
     rng = np.random.default_rng(seed)
-    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
-                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
-             + rng.uniform(-4, 4, 2) for _ in range(n)]  # fmt: skip
-    state = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-4, 4), rng.uniform(0, 1),
-                      rng.uniform(-1, 1)])  # fmt: skip
+    hists = random_histories(rng, n, 4.0)
+    state = random_state(rng)
     goal = rng.uniform(-5, 5, 2)
     planners = []
     for cls in (Unicycle, NumpyUnicycle):
@@ -404,13 +398,7 @@ def test_a_unicycles_compiled_mpc_step_is_the_numpy_paths(seed, n, limits, noise
         (fast, m_fast), (slow, m_slow) = planners
         got = fast.command(state, goal, moved, 0.25)
         want = slow.command(state, goal, moved, 0.25)
-        if EXACT:
-            assert np.array_equal(got, want)
-        else:
-            np.testing.assert_allclose(got, want, atol=1e-9)
-        assert (fast._step, fast._best, fast._best_step) == (slow._step, slow._best,
-                                                             slow._best_step)
-        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+        assert_same_mpc_step(fast, slow, got, want)
         state = np.asarray(m_fast.step(state, got, 0.25))
 
 
@@ -423,12 +411,8 @@ def test_the_compiled_mpc_step_without_a_model_is_the_numpy_paths(seed, n, noise
     """The sampled MPC's step without a robot model, in one compiled call, against its numpy
     path (which walls take): the same next positions, bit for bit, the same draws from the
     generator and the same watchdog clock, over a few steps of a moving crowd."""
-    from probavoid._vecmath import EXACT
-
     rng = np.random.default_rng(seed)
-    hists = [np.cumsum(rng.normal(size=2) * 0.3 * rng.integers(0, 2)
-                       + rng.normal(size=(int(rng.integers(1, 25)), 2)) * 0.05, axis=0)
-             + rng.uniform(-4, 4, 2) for _ in range(n)]  # fmt: skip
+    hists = random_histories(rng, n, 4.0)
     x, goal = rng.uniform(-1, 1, 2), rng.uniform(-5, 5, 2)
     fast, slow = (SampledPlanner(deadline_s=deadline_s, futures=8) for _ in range(2))
     for p in (fast, slow):
@@ -437,11 +421,5 @@ def test_the_compiled_mpc_step_without_a_model_is_the_numpy_paths(seed, n, noise
         moved = [h + 0.1 * k for h in hists]
         got = fast._plan(x, goal, moved, dt)
         want = slow._numpy_plan(x, goal, moved, dt)
-        if EXACT:
-            assert np.array_equal(got, want)
-        else:
-            np.testing.assert_allclose(got, want, atol=1e-9)
-        assert (fast._step, fast._best, fast._best_step) == (slow._step, slow._best,
-                                                             slow._best_step)
-        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+        assert_same_mpc_step(fast, slow, got, want)
         x = got

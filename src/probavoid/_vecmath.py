@@ -13,7 +13,8 @@ Which one numpy uses is read from its dispatch table
 :data:`SVML` is the flag the kernels are called with.
 
 Also here, for the kernels: numpy's ``maximum``, ``minimum`` and ``clip`` of two floats (its
-handling of ties and NaN) and :func:`row_sum`, numpy's pairwise summation of a row.
+handling of ties and NaN), its ``argmin`` and :func:`row_sum`, numpy's pairwise summation of
+a row.
 """
 
 from __future__ import annotations
@@ -205,6 +206,18 @@ def clip(x: float, lo: float, hi: float) -> float:
 
 
 @njit(cache=True)
+def argmin(a: FloatArray) -> int:
+    """``numpy.argmin`` of a 1-D array: the first NaN, else the first least value."""
+    best = 0
+    for i in range(a.shape[0]):
+        if a[i] != a[i]:
+            return i
+        if a[i] < a[best]:
+            best = i
+    return best
+
+
+@njit(cache=True)
 def _block_sum(a: FloatArray, lo: int, n: int) -> float:
     """numpy's pairwise sum of ``a[lo:lo + n]``, ``n <= 128``: in order below 8, else in
     8 running sums combined as a tree, then the rest in order."""
@@ -267,4 +280,7 @@ def row_sum(a: FloatArray, lo: int, n: int) -> float:
     return ret
 
 
-__all__ = ["EXACT", "SVML", "atan2_into", "clip", "maximum", "minimum", "power_into", "row_sum"]
+__all__ = [
+    "EXACT", "SVML", "argmin", "atan2_into", "clip", "maximum", "minimum", "power_into",
+    "row_sum",
+]  # fmt: skip

@@ -19,14 +19,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._vecmath import atan2_into, clip, maximum, minimum, row_sum
-from probavoid.robot._arc_jit import (
-    arc_points,
-    chord_need,
-    clip_command,
-    track_command,
-    unicycle_rollouts,
-)
+from probavoid._vecmath import argmin, clip, maximum, minimum, row_sum
+from probavoid.robot._arc_jit import arc_points, chord_need, first_commands, rollouts_from
 
 FloatArray = NDArray[np.float64]
 
@@ -139,26 +133,11 @@ def unicycle_candidates(
     steps ``at + 1`` ``(C, A, 2)`` and which of those come after the arrival within
     ``radius`` of the goal ``(C, A)``; last, the most chords a first step needs (more than
     ``max_chords``: no arcs, and the caller raises)."""
-    x, y, theta, v0, w0 = state[0], state[1], state[2], state[3], state[4]
-    n_raw, n_blocks = lattice.shape[0], block_holds.shape[0]
-    n_lat = n_raw + 3
-    b = n_lat + 1
+    x, y = state[0], state[1]
+    n_blocks = block_holds.shape[0]
+    block = first_commands(state, goal, lattice, dt, limits, svml)
+    b = block.shape[0]
     c = b * n_blocks
-    block = np.empty((b, 2))
-    for i in range(n_lat):
-        if i < n_raw:
-            cv, cw = lattice[i, 0], lattice[i, 1]
-        elif i == n_raw:  # the current command
-            cv, cw = v0, w0
-        elif i == n_raw + 1:  # braking
-            cv, cw = 0.0, 0.0
-        else:  # straight on
-            cv, cw = v0, 0.0
-        block[i, 0], block[i, 1] = clip_command(cv, cw, v0, w0, dt, limits)
-    phi = np.empty(1)
-    atan2_into(phi, np.array([goal[1] - y]), np.array([goal[0] - x]), 1, svml)
-    block[b - 1, 0], block[b - 1, 1] = track_command(x, y, theta, v0, w0, goal[0], goal[1],
-                                                     phi[0], dt, limits)  # fmt: skip
     # the rollouts: every candidate, then each block row for one step and the law after
     first = np.empty((c + b, 2))
     hold = np.empty(c + b)
@@ -172,10 +151,7 @@ def unicycle_candidates(
     for i in range(b):
         first[c + i] = block[i]
         hold[c + i] = 1.0
-    out = np.empty((c + b, steps + 1, 5))
-    for i in range(c + b):
-        out[i, 0] = state
-    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, svml)
+    out = rollouts_from(state, first, hold, goal, dt, limits, steps, svml)
     delta = np.empty((c, 2))
     for i in range(c):
         delta[i, 0], delta[i, 1] = out[i, 1, 0] - x, out[i, 1, 1] - y
@@ -245,13 +221,7 @@ def field_choice(
         if smooth > 0:
             v = v + smooth * np.hypot(delta[i, 0] - prev[0], delta[i, 1] - prev[1]) / scale
         out[i] = v
-    best_i = 0
-    for i in range(n):
-        if out[i] != out[i]:
-            return i
-        if out[i] < out[best_i]:
-            best_i = i
-    return best_i
+    return argmin(out)
 
 
 #: LAPACK's relative machine precision (``dlamch('E')``) and its square.

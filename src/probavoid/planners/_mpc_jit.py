@@ -22,30 +22,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from probavoid._vecmath import atan2_into, maximum, minimum, row_sum
+from probavoid._vecmath import argmin, maximum, minimum, row_sum
 from probavoid.planners import _hits
 from probavoid.planners._obstacles_jit import future_laws, reach_discs
-from probavoid.robot._arc_jit import (
-    arc_points,
-    chord_need,
-    clip_command,
-    track_command,
-    unicycle_rollouts,
-)
+from probavoid.robot._arc_jit import arc_points, chord_need, first_commands, rollouts_from
 
 FloatArray = NDArray[np.float64]
-
-
-@njit(cache=True)
-def argmin(a: FloatArray) -> int:
-    """``numpy.argmin`` of a 1-D array: the first NaN, else the first least value."""
-    best = 0
-    for i in range(a.shape[0]):
-        if a[i] != a[i]:
-            return i
-        if a[i] < a[best]:
-            best = i
-    return best
 
 
 @njit(cache=True)
@@ -58,31 +40,18 @@ def unicycle_plans(
     (``Unicycle._lattice``), to which ``control_set`` adds the current command, braking and
     going straight, every row clipped; each held for each of ``holds``, then the tracking
     law from the start, held one step."""
-    x, y, theta, v0, w0 = state[0], state[1], state[2], state[3], state[4]
-    n_raw, n_hold = lattice.shape[0], holds.shape[0]
-    n_lat = n_raw + 3
-    cands = np.empty((n_lat, 2))
-    cands[:n_raw] = lattice
-    cands[n_raw, 0], cands[n_raw, 1] = v0, w0  # the current command
-    cands[n_raw + 1, 0], cands[n_raw + 1, 1] = 0.0, 0.0  # braking
-    cands[n_raw + 2, 0], cands[n_raw + 2, 1] = v0, 0.0  # straight on
+    block = first_commands(state, goal, lattice, dt, limits, svml)
+    n_lat, n_hold = block.shape[0] - 1, holds.shape[0]
     n = n_lat * n_hold + 1
     first = np.empty((n, 2))
     hold = np.empty(n)
     for i in range(n_lat):
-        v, w = clip_command(cands[i, 0], cands[i, 1], v0, w0, dt, limits)
         for j in range(n_hold):
-            first[i * n_hold + j, 0], first[i * n_hold + j, 1] = v, w
+            first[i * n_hold + j] = block[i]
             hold[i * n_hold + j] = holds[j]
-    phi = np.empty(1)
-    atan2_into(phi, np.array([goal[1] - y]), np.array([goal[0] - x]), 1, svml)
-    first[n - 1, 0], first[n - 1, 1] = track_command(x, y, theta, v0, w0, goal[0], goal[1],
-                                                     phi[0], dt, limits)  # fmt: skip
+    first[n - 1] = block[n_lat]
     hold[n - 1] = 1.0
-    out = np.empty((n, steps + 1, 5))
-    for i in range(n):
-        out[i, 0] = state
-    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, svml)
+    out = rollouts_from(state, first, hold, goal, dt, limits, steps, svml)
     plans = np.empty((n, steps + 1, 2))
     for i in range(n):
         for k in range(steps + 1):

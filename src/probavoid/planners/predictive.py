@@ -863,7 +863,7 @@ class PredictivePlanner(Planner):
         if not need <= _MAX_CHORDS:
             raise ValueError(f"tolerance: 0.001 m needs more than {_MAX_CHORDS} chords "
                              "for this step")
-        rep = viol = cost
+        rep = viol = cost  # placeholders, unread without obstacles (viol: without safety)
         if histories:
             pos, vel, cov, top, disc_c, disc_r = self._uncapped_regions(histories, hs, dt)
             rep = self._compiled_repulsion(sampled, hs, pos, vel, cov, top, dt, done)

@@ -526,11 +526,9 @@ class SampledPlanner(Planner):
         self, x: FloatArray, goal: FloatArray, hist: list[FloatArray], dt: float, steps: int
     ) -> tuple[Any, ...]:
         """The arguments the compiled costs (:func:`probavoid.planners._mpc_jit.plan_costs`)
-        take after the plans and the goal, the last the SVML flag: the futures drawn from
-        the generator as :meth:`futures` draws them, the watchdog's clock advanced as
+        take after the plans and the goal, up to the SVML flag: the futures drawn from the
+        generator as :meth:`futures` draws them, the watchdog's clock advanced as
         :meth:`misses_deadline` advances it."""
-        from probavoid._vecmath import SVML
-
         points, starts, lengths = concat_histories(hist)
         # future_laws' kinds: moves seen within the window, at most 2
         u, jitter, slot = self._draws(np.minimum(np.minimum(lengths, self.window + 1) - 1, 2),
@@ -541,8 +539,8 @@ class SampledPlanner(Planner):
         return (info.speed * dt, ahead is not None, lo, hi, self._best - self.progress_m,
                 DEADLINE_COST, points, starts, lengths, int(self.window),
                 float(info.position_noise), u, jitter, slot, self.unknown_speed * dt,
-                info.robot_radius + info.obstacle_radius + self.margin, self.gamma, self.lam,
-                SVML)  # fmt: skip
+                info.robot_radius + info.obstacle_radius + self.margin, self.gamma,
+                self.lam)  # fmt: skip
 
     def _compiled_plan(
         self, x: FloatArray, goal: FloatArray, hist: list[FloatArray], dt: float
@@ -561,7 +559,7 @@ class SampledPlanner(Planner):
         choice: Any = holonomic_choice  # (mypy cannot count the unpacked arguments)
         best_plan, plans = choice(
             np.ascontiguousarray(x, dtype=np.float64), goal, move, k, t, held_steps,
-            *costs[:-1], disc_window, np.array(disc_args),
+            *costs, disc_window, np.array(disc_args),
             info.robot_radius + info.obstacle_radius + 1e-3, _TAUS, SVML)  # fmt: skip
         return np.array(plans[best_plan, 1])
 
@@ -584,7 +582,7 @@ class SampledPlanner(Planner):
         choice: Any = unicycle_choice  # (mypy cannot count the unpacked arguments)
         best, first, plans = choice(
             s, g, lattice, np.asarray(self.holds, dtype=np.float64), dt, unicycle_limits(model),
-            steps, *costs[:-1], disc_window, np.array(disc_args),
+            steps, *costs, disc_window, np.array(disc_args),
             info.robot_radius + info.obstacle_radius + 1e-3, 20, 1e-3, float(_MAX_CHORDS),
             SVML)  # fmt: skip
         if best < 0:

@@ -122,6 +122,49 @@ def unicycle_rollouts(
 
 
 @njit(cache=True)
+def first_commands(
+    state: FloatArray, goal: FloatArray, lattice: FloatArray, dt: float, limits: FloatArray,
+    svml: bool,
+) -> FloatArray:  # fmt: skip
+    """``(L + 4, 2)``: a unicycle's ``control_set`` at ``state (5,)`` from its raw
+    ``lattice (L, 2)`` (``Unicycle._lattice``) — the lattice, the current command, braking
+    and going straight, each clipped — then the tracking law towards ``goal (2,)``
+    (``Unicycle.track``; ``svml``: :data:`probavoid._vecmath.SVML`)."""
+    x, y, theta, v0, w0 = state[0], state[1], state[2], state[3], state[4]
+    n_raw = lattice.shape[0]
+    out = np.empty((n_raw + 4, 2))
+    for i in range(n_raw + 3):
+        if i < n_raw:
+            cv, cw = lattice[i, 0], lattice[i, 1]
+        elif i == n_raw:  # the current command
+            cv, cw = v0, w0
+        elif i == n_raw + 1:  # braking
+            cv, cw = 0.0, 0.0
+        else:  # straight on
+            cv, cw = v0, 0.0
+        out[i, 0], out[i, 1] = clip_command(cv, cw, v0, w0, dt, limits)
+    phi = np.empty(1)
+    atan2_into(phi, np.array([goal[1] - y]), np.array([goal[0] - x]), 1, svml)
+    out[n_raw + 3, 0], out[n_raw + 3, 1] = track_command(x, y, theta, v0, w0, goal[0],
+                                                         goal[1], phi[0], dt, limits)
+    return out
+
+
+@njit(cache=True)
+def rollouts_from(
+    state: FloatArray, first: FloatArray, hold: FloatArray, goal: FloatArray, dt: float,
+    limits: FloatArray, steps: int, svml: bool,
+) -> FloatArray:  # fmt: skip
+    """``(C, steps + 1, 5)``: :func:`unicycle_rollouts` of the commands ``first (C, 2)``
+    held for ``hold (C,)`` steps, every one from ``state (5,)``."""
+    out = np.empty((first.shape[0], steps + 1, 5))
+    for i in range(first.shape[0]):
+        out[i, 0] = state
+    unicycle_rollouts(out, first, hold, goal, dt, limits, steps, svml)
+    return out
+
+
+@njit(cache=True)
 def chord_need(first: FloatArray, dt: float, tol: float) -> float:
     """The most chords any command of ``first (C, 2)`` needs over a step, before
     rounding up (:func:`probavoid.robot.models.chord_samples_each` of a unicycle): 0 for
